@@ -1,0 +1,5 @@
+"""``python -m renderer``: see :func:`renderer.cli.cli`."""
+
+from renderer.cli import cli
+
+cli()

@@ -1,0 +1,109 @@
+"""Command line: ``python -m renderer render ...`` and ``python -m renderer contact-sheet ...``.
+
+Heavy imports (pyrender, OpenGL) happen inside the commands, so ``--help`` is instant.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def load_motion_file(path: Path):
+    """A :class:`synthesis.motion.Motion` from .npz, .csv or .bvh through
+    ``synthesis.io.load_motion``. Raises FileNotFoundError or ValueError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such motion file: {path}")
+    try:
+        from synthesis.io import load_motion
+    except ImportError:
+        # synthesis.io is written in parallel with this package; until it lands, read the
+        # .npz layout it writes (arrays "motion" (T, 6) and "fps") directly.
+        return _load_npz(path)
+    return load_motion(path)
+
+
+def _load_npz(path: Path):
+    import numpy as np
+
+    from synthesis.motion import Motion
+
+    if path.suffix != ".npz":
+        raise ValueError(f"{path}: only .npz motion files can be read without synthesis.io")
+    try:
+        with np.load(path) as archive:
+            if "motion" not in archive or "fps" not in archive:
+                raise ValueError(f"{path}: expected arrays 'motion' and 'fps', got {archive.files}")
+            data, fps = archive["motion"], float(archive["fps"])
+    except (OSError, EOFError) as error:  # zipfile.BadZipFile is an OSError subclass here
+        raise ValueError(f"{path}: not a readable .npz file ({error})") from error
+    try:
+        return Motion(data, fps)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from error
+
+
+def _render(args, parser) -> int:
+    from tqdm import tqdm
+
+    from renderer.clip import render_clip
+    from renderer.render import RenderSettings
+
+    suffix = args.out.suffix.lstrip(".")
+    if suffix not in ("mp4", "webm"):
+        parser.error(f"--out must end in .mp4 or .webm, got {args.out}")
+    formats = [suffix] + (["webm"] if args.webm and suffix != "webm" else [])
+    if args.audio is not None and not args.audio.is_file():
+        parser.error(f"--audio: no such file: {args.audio}")
+    try:
+        motion = load_motion_file(args.motion)
+        settings = RenderSettings(size_px=args.size, translations=args.translations)
+    except (FileNotFoundError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    with tqdm(total=motion.n_frames, unit="frame", desc=args.motion.name) as bar:
+        clip = render_clip(
+            motion,
+            args.out.parent,
+            audio=args.audio,
+            stem=args.out.stem,
+            formats=formats,
+            settings=settings,
+            progress=lambda done, total: bar.update(done - bar.n),
+        )
+    for path in clip.files:
+        print(path)
+    return 0
+
+
+def _contact_sheet(args, parser) -> int:
+    from renderer.contact_sheet import make_contact_sheet
+
+    print(make_contact_sheet(args.out, n_columns=args.columns))
+    return 0
+
+
+def cli(argv=None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m renderer", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    render = commands.add_parser("render", help="render a motion file to video")
+    render.add_argument("motion", type=Path, help="motion file: .npz, .csv or .bvh")
+    render.add_argument("--audio", type=Path, help="audio to mux in (WAV); cut or padded to fit")
+    render.add_argument("--out", type=Path, required=True, help="output video, .mp4 or .webm")
+    render.add_argument("--webm", action="store_true", help="also write a VP9 .webm beside it")
+    render.add_argument("--size", type=int, default=480, help="frame width and height in pixels")
+    render.add_argument(
+        "--translations", action="store_true", help="apply tx, ty, tz (default: rotations only)"
+    )
+    render.set_defaults(run=_render)
+
+    sheet = commands.add_parser("contact-sheet", help="grid of frames from a nod and a shake")
+    sheet.add_argument("--out", type=Path, default=Path("docs/contact_sheet.png"), help="PNG path")
+    sheet.add_argument("--columns", type=int, default=6, help="frames per row")
+    sheet.set_defaults(run=_contact_sheet)
+
+    args = parser.parse_args(argv)
+    if getattr(args, "size", 480) < 16 or getattr(args, "size", 480) % 2:
+        parser.error(f"--size must be an even number of pixels >= 16, got {args.size}")
+    sys.exit(args.run(args, parser))

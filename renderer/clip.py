@@ -1,0 +1,109 @@
+"""The call the Django app makes: render a motion, with its audio, into files in a folder.
+
+Every file is written under a hidden temporary name in the destination folder and renamed into
+place with ``os.replace`` only when all of them are complete, so a crash or an error never leaves
+a partial file under a final name; on failure the temporary files are removed. Renders in one
+process are serialised (:data:`renderer.render.RENDER_LOCK`), so the function is safe to call
+from a background worker's threads; separate worker processes each have their own context.
+"""
+
+import os
+import secrets
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from PIL import Image
+
+from renderer.render import RENDER_LOCK, HeadRenderer, RenderSettings
+from renderer.video import FORMATS, encode_video
+
+
+@dataclass(frozen=True)
+class RenderedClip:
+    """The files :func:`render_clip` made (None for a format not asked for) and the clip's
+    length: ``duration_s == n_frames / fps`` exactly, for the video and its audio."""
+
+    mp4: Path | None
+    webm: Path | None
+    poster: Path
+    n_frames: int
+    fps: float
+    duration_s: float
+
+    @property
+    def files(self) -> list[Path]:
+        return [p for p in (self.mp4, self.webm, self.poster) if p is not None]
+
+
+def render_clip(
+    motion,
+    out_dir: Path,
+    *,
+    audio: Path | None = None,
+    stem: str = "clip",
+    formats=FORMATS,
+    settings: RenderSettings | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderedClip:
+    """Render ``motion`` (a :class:`synthesis.motion.Motion`: (T, 6) rows at ``motion.fps``) to
+    ``out_dir/<stem>.mp4``, ``<stem>.webm`` (those in ``formats``) and the poster
+    ``<stem>.png`` (the first frame), with ``audio`` (a WAV or anything ffmpeg reads) muxed in,
+    padded with silence or cut to the motion's length.
+
+    ``progress(frames_done, n_frames)`` is called after each frame. Existing files of the same
+    names are replaced. Raises ValueError for an empty motion, unknown formats or a stem that is
+    not a plain file name; FileNotFoundError for a missing audio file; RuntimeError with
+    ffmpeg's message when encoding fails.
+    """
+    formats = tuple(formats)
+    unknown = [f for f in formats if f not in FORMATS]
+    if unknown or not formats or len(set(formats)) != len(formats):
+        raise ValueError(f"formats must be distinct values from {FORMATS}, got {formats!r}")
+    if not stem or Path(stem).name != stem or stem.startswith("."):
+        raise ValueError(f"stem must be a plain file name, got {stem!r}")
+    if motion.n_frames < 1:
+        raise ValueError("the motion has no frames")
+    if audio is not None:
+        audio = Path(audio)
+        if not audio.is_file():
+            raise FileNotFoundError(f"no such audio file: {audio}")
+    settings = settings or RenderSettings()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    token = secrets.token_hex(4)
+    final = {fmt: out_dir / f"{stem}.{fmt}" for fmt in (*formats, "png")}
+    temporary = {fmt: out_dir / f".{stem}.{token}.part.{fmt}" for fmt in final}
+    n_frames = motion.n_frames
+
+    def on_frame(index, frame):
+        if index == 0:
+            Image.fromarray(frame).save(temporary["png"], format="PNG")
+        if progress is not None:
+            progress(index + 1, n_frames)
+
+    try:
+        with RENDER_LOCK, HeadRenderer(settings) as renderer:
+            encode_video(
+                renderer.frames(motion),
+                {fmt: temporary[fmt] for fmt in formats},
+                n_frames=n_frames,
+                fps=motion.fps,
+                audio=audio,
+                encode=settings.encode,
+                on_frame=on_frame,
+            )
+        for fmt in final:
+            os.replace(temporary[fmt], final[fmt])
+    finally:
+        for path in temporary.values():
+            path.unlink(missing_ok=True)
+    return RenderedClip(
+        mp4=final.get("mp4"),
+        webm=final.get("webm"),
+        poster=final["png"],
+        n_frames=n_frames,
+        fps=motion.fps,
+        duration_s=n_frames / motion.fps,
+    )

@@ -1,0 +1,350 @@
+"""Offscreen rendering of the head with pyrender: one OpenGL context and scene per clip.
+
+Platform. pyrender draws through PyOpenGL, which picks its platform from ``PYOPENGL_PLATFORM``
+when OpenGL is first imported, so this module sets it before importing pyrender: an existing
+value is respected; otherwise ``egl`` (Mesa's EGL on its software rasteriser, llvmpipe, needs no
+display) when a quick ctypes probe can create an EGL OpenGL context, else ``osmesa``, with a
+warning in the log. Import this module before anything else imports OpenGL.
+
+Axes (see :mod:`renderer.head`): y up, z towards the viewer, x to the viewer's right; the camera
+looks down -z at the face. A motion row's rotation ``rx, rz, ry`` (degrees) is applied as
+``R = Rx @ Rz @ Ry`` about the pivot, in the right-handed sense about each axis, so:
+
+- ``rx > 0`` pitches the head down (a nod down: the nose moves down in the image);
+- ``ry > 0`` turns the nose towards +x, the image's right (the head's own left); ``ry < 0``
+  turns it to the image's left, which is the participant's left (the viewer of the video);
+- ``rz > 0`` rolls the top of the head towards -x, the image's left.
+
+Translations ``tx, ty, tz`` (millimetres) move head and neck together along the same axes, and
+only when :attr:`RenderSettings.translations` is set (the study rendered rotations only).
+"""
+
+import ctypes
+import ctypes.util
+import logging
+import os
+import threading
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from renderer.head import HeadModel, build_head
+from renderer.video import EncodeSettings
+
+log = logging.getLogger(__name__)
+
+SHADER_DIR = Path(__file__).resolve().parent / "shaders"
+
+
+def _egl_context_works() -> bool:
+    """Whether EGL can create an OpenGL 3.3 core context on its first device (as pyrender does),
+    checked through ctypes so that PyOpenGL's platform is not yet fixed. Never raises."""
+    try:
+        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+    except OSError:
+        return False
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    query_devices_ptr = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+    platform_display_ptr = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
+    if not query_devices_ptr or not platform_display_ptr:
+        return False
+    vp, i32 = ctypes.c_void_p, ctypes.c_int32
+    query_devices = ctypes.CFUNCTYPE(ctypes.c_uint, i32, ctypes.POINTER(vp), ctypes.POINTER(i32))(
+        query_devices_ptr
+    )
+    platform_display = ctypes.CFUNCTYPE(vp, ctypes.c_uint, vp, vp)(platform_display_ptr)
+    devices, n_devices = (vp * 4)(), i32(0)
+    if not query_devices(4, devices, ctypes.byref(n_devices)) or n_devices.value < 1:
+        return False
+    egl_platform_device_ext = 0x313F
+    display = platform_display(egl_platform_device_ext, devices[0], None)
+    egl.eglInitialize.argtypes = [vp, vp, vp]
+    if not display or not egl.eglInitialize(vp(display), None, None):
+        return False
+    try:
+        egl.eglBindAPI(0x30A2)  # EGL_OPENGL_API
+        config, n_configs = vp(), i32(0)
+        # EGL_SURFACE_TYPE: PBUFFER, EGL_RENDERABLE_TYPE: OPENGL, EGL_NONE.
+        config_attribs = (i32 * 5)(0x3033, 0x0001, 0x3040, 0x0008, 0x3038)
+        egl.eglChooseConfig.argtypes = [vp, vp, ctypes.POINTER(vp), i32, ctypes.POINTER(i32)]
+        if not egl.eglChooseConfig(
+            vp(display), config_attribs, ctypes.byref(config), 1, ctypes.byref(n_configs)
+        ):
+            return False
+        if n_configs.value < 1:
+            return False
+        # Major 3, minor 3, core profile, EGL_NONE.
+        context_attribs = (i32 * 7)(0x3098, 3, 0x30FB, 3, 0x30FD, 1, 0x3038)
+        egl.eglCreateContext.restype = vp
+        egl.eglCreateContext.argtypes = [vp, vp, vp, vp]
+        context = egl.eglCreateContext(vp(display), config, None, context_attribs)
+        if not context:
+            return False
+        egl.eglDestroyContext.argtypes = [vp, vp]
+        egl.eglDestroyContext(vp(display), vp(context))
+        return True
+    finally:
+        egl.eglTerminate.argtypes = [vp]
+        egl.eglTerminate(vp(display))
+
+
+if "PYOPENGL_PLATFORM" not in os.environ:
+    if _egl_context_works():
+        os.environ["PYOPENGL_PLATFORM"] = "egl"
+    else:
+        log.warning("EGL could not create an OpenGL context; falling back to OSMesa")
+        os.environ["PYOPENGL_PLATFORM"] = "osmesa"
+
+# pyrender 0.1.45 still uses np.infty, which NumPy 2 removed; restore the alias before import.
+if not hasattr(np, "infty"):
+    np.infty = np.inf
+
+import pyrender  # noqa: E402
+from OpenGL import GL  # noqa: E402
+from pyrender.constants import RenderFlags  # noqa: E402
+from pyrender.shader_program import ShaderProgramCache  # noqa: E402
+
+# One OpenGL renderer at a time per process: PyOpenGL keeps per-context state in globals, and a
+# background worker with several threads must not interleave two clips' GL calls.
+RENDER_LOCK = threading.Lock()
+
+# pyrender's EGL platform terminates the EGL display when a context is deleted, and every
+# context on a device shares that display: closing one renderer breaks any other still open.
+_open_renderers: set[int] = set()
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """How a clip looks. Lengths in metres in the head's frame (see module docstring)."""
+
+    size_px: int = 480  # width and height of the square frame; even (yuv420p needs it)
+    background_rgb: tuple[float, float, float] = (0.80, 0.82, 0.85)  # sRGB floats in [0, 1]
+    camera_yfov_deg: float = 21.0  # vertical field of view
+    camera_distance_m: float = 1.0  # from the camera to the pivot, along z
+    camera_height_m: float = 0.10  # camera above the pivot: slightly above eye level (0.064)
+    look_at_height_m: float = 0.045  # the point the camera aims at, above the pivot
+    key_light_intensity: float = 1.5  # directional light from the upper left front
+    fill_light_intensity: float = 0.45  # directional light from the right
+    rim_light_intensity: float = 0.5  # directional light from behind and above
+    ambient_intensity: float = 0.16  # uniform ambient light
+    skin_roughness: float = 0.75  # 0 glossy .. 1 matte
+    translations: bool = False  # apply tx, ty, tz (the study rendered rotations only)
+    crf_h264: int = 20  # x264 constant rate factor (lower is better quality)
+    crf_vp9: int = 33  # libvpx-vp9 constant quality
+    h264_preset: str = "veryfast"  # x264 speed preset
+    audio_bitrate_kbps: int = 96  # AAC (mp4) and Opus (webm)
+
+    @property
+    def encode(self) -> EncodeSettings:
+        """The codec part of these settings, for :func:`renderer.video.encode_video`."""
+        return EncodeSettings(
+            crf_h264=self.crf_h264,
+            h264_preset=self.h264_preset,
+            crf_vp9=self.crf_vp9,
+            audio_bitrate_kbps=self.audio_bitrate_kbps,
+        )
+
+    def __post_init__(self):
+        if not isinstance(self.size_px, int) or self.size_px < 16 or self.size_px % 2:
+            raise ValueError(f"size_px must be an even integer >= 16, got {self.size_px!r}")
+        if len(self.background_rgb) != 3 or not all(
+            isinstance(c, float) and 0.0 <= c <= 1.0 for c in self.background_rgb
+        ):
+            raise ValueError(
+                f"background_rgb must be three floats in [0, 1], got {self.background_rgb!r}"
+            )
+        if not 1.0 <= self.camera_yfov_deg <= 120.0:
+            raise ValueError(f"camera_yfov_deg must be in [1, 120], got {self.camera_yfov_deg}")
+        if self.camera_distance_m <= 0.2:
+            raise ValueError(f"camera_distance_m must exceed 0.2, got {self.camera_distance_m}")
+        if not 0.0 <= self.skin_roughness <= 1.0:
+            raise ValueError(f"skin_roughness must be in [0, 1], got {self.skin_roughness}")
+        for name in ("crf_h264", "crf_vp9"):
+            if not 0 <= getattr(self, name) <= 51:
+                raise ValueError(f"{name} must be in [0, 51], got {getattr(self, name)}")
+
+
+def head_pose(rotation_deg, translation_mm=None) -> np.ndarray:
+    """The (4, 4) model matrix for one frame: rotate by Euler angles ``rotation_deg`` = (rx, rz,
+    ry) in degrees, ``R = Rx @ Rz @ Ry``, about the pivot (the origin), then translate by
+    ``translation_mm`` (tx, ty, tz in millimetres, or None for no translation)."""
+    pose = np.eye(4)
+    pose[:3, :3] = Rotation.from_euler(
+        "XZY", np.asarray(rotation_deg, float), degrees=True
+    ).as_matrix()
+    if translation_mm is not None:
+        pose[:3, 3] = np.asarray(translation_mm, dtype=float) / 1000.0
+    return pose
+
+
+def _look_at(eye, target) -> np.ndarray:
+    """Camera pose (OpenGL convention: looks down its -z, +y up) at ``eye`` aimed at ``target``."""
+    eye, target = np.asarray(eye, float), np.asarray(target, float)
+    back = eye - target
+    back /= np.linalg.norm(back)
+    right = np.cross((0.0, 1.0, 0.0), back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = right, up, back, eye
+    return pose
+
+
+def _light_pose(direction) -> np.ndarray:
+    """Pose of a directional light shining along ``direction`` (pyrender lights shine down -z)."""
+    return _look_at((0.0, 0.0, 0.0), np.asarray(direction, float))
+
+
+def _mesh(parts, roughness: float) -> "pyrender.Mesh":
+    """One pyrender mesh from coloured parts: smooth normals, per-vertex colours, opaque."""
+    primitives = []
+    for part in parts:
+        colors = np.empty((len(part.mesh.vertices), 4), dtype=np.float32)
+        colors[:, :3], colors[:, 3] = part.rgb, 1.0
+        material = pyrender.MetallicRoughnessMaterial(
+            baseColorFactor=[1.0, 1.0, 1.0, 1.0],
+            metallicFactor=0.0,
+            roughnessFactor=float(roughness),
+            alphaMode="OPAQUE",
+        )
+        primitives.append(
+            pyrender.Primitive(
+                positions=part.mesh.vertices.astype(np.float32),
+                normals=part.mesh.vertex_normals.astype(np.float32),
+                color_0=colors,
+                indices=part.mesh.faces.astype(np.uint32),
+                material=material,
+            )
+        )
+    return pyrender.Mesh(primitives=primitives)
+
+
+def build_scene(settings: RenderSettings, head: HeadModel):
+    """The scene for a clip: head and neck at rest, camera, three lights, ambient light.
+
+    Returns ``(scene, head_node, neck_node)``; a frame only changes the two nodes' poses.
+    """
+    ambient = settings.ambient_intensity
+    scene = pyrender.Scene(
+        bg_color=[*map(float, settings.background_rgb), 1.0],
+        ambient_light=[float(ambient)] * 3,
+    )
+    head_node = scene.add(_mesh(head.head_parts, settings.skin_roughness), name="head")
+    neck_node = scene.add(_mesh([head.neck], settings.skin_roughness), name="neck")
+    camera = pyrender.PerspectiveCamera(
+        yfov=np.radians(settings.camera_yfov_deg), znear=0.05, zfar=10.0, aspectRatio=1.0
+    )
+    eye = (0.0, settings.camera_height_m, settings.camera_distance_m)
+    scene.add(camera, pose=_look_at(eye, (0.0, settings.look_at_height_m, 0.0)))
+    for direction, intensity in (
+        ((0.55, -0.45, -0.70), settings.key_light_intensity),  # from upper left front
+        ((-0.80, -0.10, -0.55), settings.fill_light_intensity),  # from the right
+        ((0.0, -0.55, 0.85), settings.rim_light_intensity),  # from behind and above
+    ):
+        if intensity > 0:
+            light = pyrender.DirectionalLight(color=[1.0, 1.0, 1.0], intensity=float(intensity))
+            scene.add(light, pose=_light_pose(direction))
+    return scene, head_node, neck_node
+
+
+class _HeadShaderCache(ShaderProgramCache):
+    """pyrender's shader cache with its lit mesh shaders swapped for the per-vertex ones in
+    ``renderer/shaders`` (about three times cheaper per pixel on llvmpipe); every other program
+    (flat, depth, segmentation) is pyrender's own."""
+
+    def get_program(self, vertex_shader, fragment_shader, geometry_shader=None, defines=None):
+        if (vertex_shader, fragment_shader) == ("mesh.vert", "mesh.frag"):
+            vertex_shader = str(SHADER_DIR / "head.vert")
+            fragment_shader = str(SHADER_DIR / "head.frag")
+        return super().get_program(vertex_shader, fragment_shader, geometry_shader, defines)
+
+
+def _read_color_only(gl_renderer, scene, flags):
+    """Replacement for pyrender 0.1.45's ``Renderer._read_main_framebuffer``: resolve the
+    multisampled colour buffer and read it back as (H, W, 3) uint8, skipping the depth read and
+    its linearisation, which cost a third of a frame on llvmpipe and which a video never uses."""
+    width, height = gl_renderer._main_fb_dims
+    GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb_ms)
+    GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, gl_renderer._main_fb)
+    GL.glBlitFramebuffer(
+        0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR
+    )
+    GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb)
+    buffer = GL.glReadPixels(0, 0, width, height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
+    return np.frombuffer(buffer, dtype=np.uint8).reshape(height, width, 3)[::-1]
+
+
+class HeadRenderer:
+    """Renders head poses offscreen; one instance per clip (one context, one scene).
+
+    Use as a context manager, or call :meth:`close`. Frames are (size_px, size_px, 3) uint8 RGB,
+    row 0 at the top. Only one may be open per process at a time (RuntimeError otherwise: with
+    pyrender's EGL platform, closing one context breaks the others). Not thread-safe: take
+    :data:`RENDER_LOCK` around its whole life when several threads of one process may render.
+    """
+
+    def __init__(self, settings: RenderSettings | None = None, head: HeadModel | None = None):
+        if _open_renderers:
+            raise RuntimeError("another HeadRenderer is open in this process; close it first")
+        self._offscreen = None
+        self.settings = settings or RenderSettings()
+        self.head = head or build_head()
+        self.scene, self._head_node, self._neck_node = build_scene(self.settings, self.head)
+        size = self.settings.size_px
+        self._offscreen = pyrender.OffscreenRenderer(size, size)
+        _open_renderers.add(id(self))
+        # pyrender 0.1.45 internals (the version is pinned): the GL renderer and its platform.
+        self._gl = self._offscreen._renderer
+        self._platform = self._offscreen._platform
+        self._gl._program_cache = _HeadShaderCache()
+        self._framebuffers = self._platform.supports_framebuffers()
+        if self._framebuffers:
+            self._gl._read_main_framebuffer = lambda scene, flags: _read_color_only(
+                self._gl, scene, flags
+            )
+        # Made current once for the clip, not per frame: pyrender's OSMesa platform leaks
+        # memory on every make_current, and EGL gains nothing from repeating it.
+        self._platform.make_current()
+        self._gl.viewport_width = self._gl.viewport_height = size
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self) -> None:
+        """Free the OpenGL context; safe to call twice."""
+        if self._offscreen is not None:
+            self._offscreen.delete()
+            self._offscreen = None
+            _open_renderers.discard(id(self))
+
+    def render(self, rotation_deg, translation_mm=None, *, unlit: bool = False) -> np.ndarray:
+        """One frame of the head rotated by ``rotation_deg`` (rx, rz, ry degrees) and, when given,
+        translated by ``translation_mm`` (tx, ty, tz). ``unlit`` draws each part in its exact
+        flat colour (for finding parts by colour). Returns (size_px, size_px, 3) uint8."""
+        if self._offscreen is None:
+            raise RuntimeError("this HeadRenderer is closed")
+        pose = head_pose(rotation_deg, translation_mm)
+        self.scene.set_pose(self._head_node, pose)
+        neck_pose = np.eye(4)
+        neck_pose[:3, 3] = pose[:3, 3]
+        self.scene.set_pose(self._neck_node, neck_pose)
+        flags = RenderFlags.FLAT if unlit else RenderFlags.NONE
+        if self._framebuffers:
+            return np.ascontiguousarray(self._gl.render(self.scene, flags | RenderFlags.OFFSCREEN))
+        self._gl.render(self.scene, flags)
+        return np.ascontiguousarray(self._gl.read_color_buf())
+
+    def frames(self, motion) -> Iterator[np.ndarray]:
+        """The frames of a :class:`synthesis.motion.Motion`, one per row, lazily. Translations
+        are applied only when the settings ask for them."""
+        data = np.asarray(motion.data)
+        for row in data:
+            translation = row[3:6] if self.settings.translations else None
+            yield self.render(row[:3], translation)
