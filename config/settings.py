@@ -101,3 +101,6 @@ TASKS = {
 }
 
 LOGIN_URL = "admin:login"
+
+# The survey: mute the clips' audio (the browser tests run headless without a sound device).
+SURVEY_MUTE_CLIPS = env_bool("SURVEY_MUTE_CLIPS", False)

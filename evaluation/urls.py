@@ -1,2 +1,12 @@
+from django.urls import path
+
+from evaluation import views
+
 app_name = "evaluation"
-urlpatterns = []
+urlpatterns = [
+    path("s/<str:code>/", views.entry, name="entry"),
+    path("p/<str:code>/", views.participant_home, name="participant"),
+    path("p/<str:code>/start/", views.start, name="start"),
+    path("p/<str:code>/page/<int:position>/", views.submit_page, name="submit_page"),
+    path("m/<str:token>.<str:kind>", views.stimulus_media, name="media"),
+]

@@ -1,0 +1,118 @@
+"""The researcher's view of the survey at /admin/: experiments, stimuli, participants, ratings."""
+
+from django.contrib import admin
+from django.db.models import Count
+
+from evaluation.models import Condition, Experiment, Participant, Phrase, Rating, Response, Stimulus
+
+
+class ConditionInline(admin.TabularInline):
+    model = Condition
+    extra = 0
+
+
+@admin.register(Experiment)
+class ExperimentAdmin(admin.ModelAdmin):
+    list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
+    list_filter = ["status", "scale"]
+    search_fields = ["title", "slug"]
+    readonly_fields = ["code", "created_at"]
+    inlines = [ConditionInline]
+    actions = ["open_experiments", "close_experiments"]
+
+    def get_queryset(self, request):
+        return (
+            super()
+            .get_queryset(request)
+            .annotate(
+                n_phrases=Count("phrases", distinct=True),
+                n_participants=Count("participants", distinct=True),
+            )
+        )
+
+    @admin.display(description="phrases", ordering="n_phrases")
+    def phrase_count(self, obj):
+        return obj.n_phrases
+
+    @admin.display(description="participants", ordering="n_participants")
+    def participant_count(self, obj):
+        return obj.n_participants
+
+    @admin.display(description="participant link")
+    def link(self, obj):
+        return obj.get_absolute_url()
+
+    @admin.action(description="Open the selected experiments to participants")
+    def open_experiments(self, request, queryset):
+        queryset.update(status=Experiment.Status.OPEN)
+
+    @admin.action(description="Close the selected experiments")
+    def close_experiments(self, request, queryset):
+        queryset.update(status=Experiment.Status.CLOSED)
+
+
+@admin.register(Condition)
+class ConditionAdmin(admin.ModelAdmin):
+    list_display = ["name", "role", "experiment"]
+    list_filter = ["role", "experiment"]
+
+
+class StimulusInline(admin.TabularInline):
+    model = Stimulus
+    extra = 0
+    readonly_fields = ["token", "duration_s", "frame_count"]
+
+
+@admin.register(Phrase)
+class PhraseAdmin(admin.ModelAdmin):
+    list_display = ["key", "text", "experiment"]
+    list_filter = ["experiment"]
+    search_fields = ["key", "text"]
+    inlines = [StimulusInline]
+
+
+@admin.register(Stimulus)
+class StimulusAdmin(admin.ModelAdmin):
+    list_display = ["phrase", "condition", "token", "duration_s", "frame_count"]
+    list_filter = ["condition__experiment", "condition__name"]
+    search_fields = ["token", "phrase__key"]
+    readonly_fields = ["token"]
+
+
+@admin.register(Participant)
+class ParticipantAdmin(admin.ModelAdmin):
+    list_display = [
+        "code",
+        "experiment",
+        "pages_done",
+        "completed_at",
+        "prolific_pid",
+        "consented_at",
+    ]
+    list_filter = ["experiment", ("completed_at", admin.EmptyFieldListFilter)]
+    search_fields = ["code", "prolific_pid", "completion_code"]
+    readonly_fields = ["code", "order_seed", "phrase_order", "consented_at", "user_agent"]
+
+
+class RatingInline(admin.TabularInline):
+    model = Rating
+    extra = 0
+    readonly_fields = ["stimulus", "score", "play_count", "seconds_played"]
+    can_delete = False
+
+
+@admin.register(Response)
+class ResponseAdmin(admin.ModelAdmin):
+    list_display = ["participant", "phrase", "position", "submitted_at"]
+    list_filter = ["participant__experiment"]
+    inlines = [RatingInline]
+
+
+@admin.register(Rating)
+class RatingAdmin(admin.ModelAdmin):
+    list_display = ["response", "stimulus", "condition", "score", "play_count", "seconds_played"]
+    list_filter = ["stimulus__condition__experiment", "stimulus__condition__name"]
+
+    @admin.display(description="condition", ordering="stimulus__condition__name")
+    def condition(self, obj):
+        return obj.stimulus.condition.name

@@ -1,0 +1,40 @@
+"""``manage.py import_experiment MANIFEST.json [--open] [--replace]``: store an experiment."""
+
+from pathlib import Path
+
+from django.core.management.base import BaseCommand, CommandError
+
+from evaluation.importing import ImportRefused, import_experiment
+from evaluation.manifest import ManifestError, read_manifest
+
+
+class Command(BaseCommand):
+    help = (
+        "Create an experiment (conditions, phrases, stimuli) from a JSON manifest, copying its "
+        "media into MEDIA_ROOT under opaque names. All or nothing. Prints the participant link."
+    )
+
+    def add_arguments(self, parser):
+        parser.add_argument("manifest", type=Path, help="path to the manifest JSON file")
+        parser.add_argument(
+            "--open", action="store_true", help="open the experiment to participants at once"
+        )
+        parser.add_argument(
+            "--replace",
+            action="store_true",
+            help="replace an experiment with the same slug (refused once it has responses)",
+        )
+
+    def handle(self, *args, **options):
+        try:
+            spec = read_manifest(options["manifest"])
+            experiment = import_experiment(
+                spec, open_now=options["open"], replace=options["replace"]
+            )
+        except (ManifestError, ImportRefused) as error:
+            raise CommandError(str(error)) from None
+        self.stdout.write(
+            f"Imported {experiment.slug!r}: {experiment.phrases.count()} phrases x "
+            f"{experiment.conditions.count()} conditions, status {experiment.status}."
+        )
+        self.stdout.write(experiment.get_absolute_url())

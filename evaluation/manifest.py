@@ -1,0 +1,237 @@
+"""Reading an experiment manifest (JSON) into plain data, reporting every problem with its path.
+
+No database here: ``read_manifest`` checks structure, names, roles, scales and that every file
+exists; the importer (``evaluation.importing``) probes the clips and stores the experiment.
+"""
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from evaluation.bands import SCALES
+
+ROLES = ("reference", "system", "anchor")
+MEDIA_KINDS = ("mp4", "webm", "poster")
+SLUG_PATTERN = re.compile(r"^[-a-zA-Z0-9_]{1,80}$")
+
+
+class ManifestError(ValueError):
+    """A manifest with problems; ``problems`` lists each as ``"json.path: what is wrong"``."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.problems = problems
+        super().__init__(f"{source}: {len(problems)} problem(s)\n" + "\n".join(problems))
+
+
+@dataclass
+class StimulusSpec:
+    condition: str
+    mp4: Path
+    webm: Path | None = None
+    poster: Path | None = None
+
+
+@dataclass
+class PhraseSpec:
+    key: str
+    text: str
+    timings: list[list]
+    audio: Path | None
+    stimuli: list[StimulusSpec]
+
+
+@dataclass
+class ManifestSpec:
+    slug: str
+    title: str
+    instructions: str
+    scale: str
+    slider_start: int
+    phrases_per_participant: int
+    completion_url: str
+    conditions: list[tuple[str, str]]
+    phrases: list[PhraseSpec] = field(default_factory=list)
+
+
+def read_manifest(path: Path) -> ManifestSpec:
+    """Parse and check the manifest at ``path``; relative file paths are taken from its folder.
+
+    Raises ManifestError listing every problem found (unreadable JSON is one problem).
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise ManifestError(str(path), [f"$: cannot read the manifest: {error}"]) from None
+    except json.JSONDecodeError as error:
+        raise ManifestError(str(path), [f"$: not valid JSON: {error}"]) from None
+    checker = _Checker(path.parent)
+    spec = checker.manifest(data)
+    if checker.problems:
+        raise ManifestError(str(path), checker.problems)
+    return spec
+
+
+class _Checker:
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.problems: list[str] = []
+
+    def problem(self, where: str, message: str) -> None:
+        self.problems.append(f"{where}: {message}")
+
+    def typed(self, data: dict, key: str, kind, where: str, default=None, required=True):
+        if key not in data:
+            if required:
+                self.problem(f"{where}{key}", "missing")
+            return default
+        value = data[key]
+        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+            self.problem(f"{where}{key}", f"must be {kind.__name__}, got {type(value).__name__}")
+            return default
+        return value
+
+    def file(self, value, where: str, suffixes: tuple[str, ...]) -> Path | None:
+        if not isinstance(value, str) or not value:
+            self.problem(where, "must be a file path (string)")
+            return None
+        file_path = (self.folder / value).resolve()
+        if not file_path.is_file():
+            self.problem(where, f"file not found: {file_path}")
+            return None
+        if file_path.suffix.lower() not in suffixes:
+            self.problem(where, f"expected a {'/'.join(suffixes)} file, got {file_path.name}")
+            return None
+        return file_path
+
+    def manifest(self, data) -> ManifestSpec | None:
+        if not isinstance(data, dict):
+            self.problem("$", "the manifest must be a JSON object")
+            return None
+        slug = self.typed(data, "slug", str, "", "")
+        if slug and not SLUG_PATTERN.match(slug):
+            self.problem("slug", f"use letters, digits, '-' and '_' only (1-80), got {slug!r}")
+        scale = self.typed(data, "score_bands", str, "", "study", required=False)
+        if scale not in SCALES:
+            self.problem("score_bands", f"must be one of {', '.join(SCALES)}, got {scale!r}")
+        slider_start = self.typed(data, "slider_start", int, "", 50, required=False)
+        if not 0 <= slider_start <= 100:
+            self.problem("slider_start", f"must be between 0 and 100, got {slider_start}")
+        per_participant = self.typed(data, "phrases_per_participant", int, "", 9)
+        url = self.typed(data, "completion_url", str, "", "", required=False)
+        if url and not re.match(r"^https?://", url):
+            self.problem("completion_url", f"must start with http:// or https://, got {url!r}")
+        conditions = self.conditions(data.get("conditions"))
+        phrases = self.phrases(data.get("phrases"), [name for name, _ in conditions])
+        if phrases and not 1 <= per_participant <= len(phrases):
+            self.problem(
+                "phrases_per_participant",
+                f"must be between 1 and the {len(phrases)} phrases given, got {per_participant}",
+            )
+        return ManifestSpec(
+            slug=slug,
+            title=self.typed(data, "title", str, "", ""),
+            instructions=self.typed(data, "instructions", str, "", "", required=False),
+            scale=scale,
+            slider_start=slider_start,
+            phrases_per_participant=per_participant,
+            completion_url=url,
+            conditions=conditions,
+            phrases=phrases,
+        )
+
+    def conditions(self, items) -> list[tuple[str, str]]:
+        if not isinstance(items, list) or not items:
+            self.problem("conditions", "must be a non-empty list")
+            return []
+        result = []
+        for i, item in enumerate(items):
+            where = f"conditions[{i}]."
+            if not isinstance(item, dict):
+                self.problem(f"conditions[{i}]", "must be an object with name and role")
+                continue
+            name = self.typed(item, "name", str, where, "")
+            role = self.typed(item, "role", str, where, "")
+            if role and role not in ROLES:
+                self.problem(f"{where}role", f"must be one of {', '.join(ROLES)}, got {role!r}")
+            if name in [n for n, _ in result]:
+                self.problem(f"{where}name", f"duplicate condition {name!r}")
+            elif name:
+                result.append((name, role))
+        if len(result) > 26:
+            self.problem("conditions", f"at most 26 conditions (labels A-Z), got {len(result)}")
+        return result
+
+    def phrases(self, items, condition_names: list[str]) -> list[PhraseSpec]:
+        if not isinstance(items, list) or not items:
+            self.problem("phrases", "must be a non-empty list")
+            return []
+        result, keys = [], set()
+        for i, item in enumerate(items):
+            where = f"phrases[{i}]"
+            if not isinstance(item, dict):
+                self.problem(where, "must be an object")
+                continue
+            key = self.typed(item, "key", str, f"{where}.", "")
+            if key in keys:
+                self.problem(f"{where}.key", f"duplicate phrase key {key!r}")
+            keys.add(key)
+            audio = item.get("audio")
+            result.append(
+                PhraseSpec(
+                    key=key,
+                    text=self.typed(item, "text", str, f"{where}.", ""),
+                    timings=self.timings(item.get("timings", []), f"{where}.timings"),
+                    audio=self.file(audio, f"{where}.audio", (".wav",)) if audio else None,
+                    stimuli=self.stimuli(item.get("stimuli"), f"{where}.stimuli", condition_names),
+                )
+            )
+        return result
+
+    def timings(self, items, where: str) -> list[list]:
+        if not isinstance(items, list):
+            self.problem(where, "must be a list of [word, start_s, end_s]")
+            return []
+        previous_end = 0.0
+        for i, item in enumerate(items):
+            ok = (
+                isinstance(item, list)
+                and len(item) == 3
+                and isinstance(item[0], str)
+                and all(isinstance(t, int | float) and not isinstance(t, bool) for t in item[1:])
+            )
+            if not ok:
+                self.problem(f"{where}[{i}]", f"must be [word, start_s, end_s], got {item!r}")
+                continue
+            if not previous_end <= item[1] <= item[2]:
+                self.problem(f"{where}[{i}]", "times must be in order and non-overlapping")
+            previous_end = max(previous_end, item[2])
+        return items
+
+    def stimuli(self, items, where: str, condition_names: list[str]) -> list[StimulusSpec]:
+        if not isinstance(items, dict):
+            self.problem(where, "must be an object mapping condition name to its files")
+            return []
+        for name in condition_names:
+            if name not in items:
+                self.problem(where, f"missing condition {name!r}")
+        result = []
+        for name, files in items.items():
+            if name not in condition_names:
+                self.problem(f"{where}.{name}", "unknown condition (not in conditions)")
+                continue
+            if not isinstance(files, dict) or "mp4" not in files:
+                self.problem(f"{where}.{name}", "must be an object with at least an mp4 path")
+                continue
+            for kind in files:
+                if kind not in MEDIA_KINDS:
+                    self.problem(f"{where}.{name}.{kind}", f"unknown kind; use {MEDIA_KINDS}")
+            suffixes = {"mp4": (".mp4",), "webm": (".webm",), "poster": (".png",)}
+            paths = {
+                kind: self.file(files[kind], f"{where}.{name}.{kind}", suffixes[kind])
+                for kind in MEDIA_KINDS
+                if kind in files
+            }
+            result.append(StimulusSpec(condition=name, **paths))
+        return result

@@ -1,0 +1,313 @@
+"""The survey's data: experiments, their conditions, phrases and stimuli; participants and ratings.
+
+Anything a participant's browser sees is addressed by a random ``code`` or ``token``, never by a
+primary key or a condition name (see DESIGN.md, Contracts: stimulus files).
+"""
+
+from django.db import models
+from django.db.models import Q
+from django.urls import reverse
+from django.utils import timezone
+
+from evaluation import ordering
+from evaluation.bands import SCALES, ScoreBand, bands_for
+
+
+class Experiment(models.Model):
+    class Status(models.TextChoices):
+        DRAFT = "draft", "Draft"
+        OPEN = "open", "Open"
+        CLOSED = "closed", "Closed"
+
+    class Scale(models.TextChoices):
+        STUDY = "study", "The study's four bands (bad, poor, good, excellent)"
+        BS1534 = "bs1534", "ITU-R BS.1534's five bands"
+
+    slug = models.SlugField(max_length=80, unique=True)
+    code = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    title = models.CharField(max_length=200)
+    instructions = models.TextField(blank=True)
+    scale = models.CharField(max_length=16, choices=Scale.choices, default=Scale.STUDY)
+    slider_start = models.PositiveSmallIntegerField(default=50)
+    phrases_per_participant = models.PositiveSmallIntegerField(default=9)
+    # A return link for crowdsourced runs; "{code}" is replaced by the completion code.
+    completion_url = models.URLField(max_length=500, blank=True)
+    status = models.CharField(max_length=8, choices=Status.choices, default=Status.DRAFT)
+    created_at = models.DateTimeField(default=timezone.now)
+
+    class Meta:
+        ordering = ["-created_at"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(slider_start__gte=0, slider_start__lte=100),
+                name="experiment_slider_start_0_100",
+            ),
+            models.CheckConstraint(
+                condition=Q(phrases_per_participant__gte=1), name="experiment_phrases_at_least_1"
+            ),
+            models.CheckConstraint(
+                condition=Q(status__in=["draft", "open", "closed"]), name="experiment_status_valid"
+            ),
+            models.CheckConstraint(
+                condition=Q(scale__in=list(SCALES)), name="experiment_scale_valid"
+            ),
+        ]
+
+    def __str__(self):
+        return self.title
+
+    def get_absolute_url(self):
+        return reverse("evaluation:entry", args=[self.code])
+
+    @property
+    def bands(self) -> tuple[ScoreBand, ...]:
+        return bands_for(self.scale)
+
+    @property
+    def is_open(self) -> bool:
+        return self.status == self.Status.OPEN
+
+    def admits(self, user) -> bool:
+        """Whether ``user`` may take part now: anyone while open, staff also in draft (piloting)."""
+        return self.is_open or (self.status == self.Status.DRAFT and user.is_staff)
+
+    def pages_per_participant(self) -> int:
+        return min(self.phrases_per_participant, self.phrases.count())
+
+    def completion_link(self, completion_code: str) -> str:
+        return self.completion_url.replace("{code}", completion_code) if self.completion_url else ""
+
+    def has_responses(self) -> bool:
+        return Response.objects.filter(participant__experiment=self).exists()
+
+    def media_names(self) -> list[str]:
+        """Storage names of every file this experiment's phrases and stimuli own."""
+        names = [p.audio.name for p in self.phrases.all() if p.audio]
+        for stimulus in Stimulus.objects.filter(phrase__experiment=self):
+            names += [f.name for f in (stimulus.mp4, stimulus.webm, stimulus.poster) if f]
+        return names
+
+    def to_dict(self) -> dict:
+        return {
+            "slug": self.slug,
+            "title": self.title,
+            "status": self.status,
+            "scale": self.scale,
+            "slider_start": self.slider_start,
+            "phrases_per_participant": self.phrases_per_participant,
+            "conditions": [c.to_dict() for c in self.conditions.all()],
+            "phrases": self.phrases.count(),
+            "participants": self.participants.count(),
+            "completed": self.participants.filter(completed_at__isnull=False).count(),
+        }
+
+
+class Condition(models.Model):
+    class Role(models.TextChoices):
+        REFERENCE = "reference", "Reference (ground truth)"
+        SYSTEM = "system", "System under test"
+        ANCHOR = "anchor", "Anchor"
+
+    experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="conditions")
+    name = models.CharField(max_length=64)
+    role = models.CharField(max_length=16, choices=Role.choices)
+
+    class Meta:
+        ordering = ["experiment", "pk"]
+        constraints = [
+            models.UniqueConstraint(fields=["experiment", "name"], name="condition_name_unique"),
+            models.CheckConstraint(
+                condition=Q(role__in=["reference", "system", "anchor"]), name="condition_role_valid"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.name} ({self.role})"
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "role": self.role}
+
+
+class Phrase(models.Model):
+    experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="phrases")
+    key = models.CharField(max_length=100)
+    text = models.TextField()
+    # [[word, start_s, end_s], ...] in seconds, in order, non-overlapping.
+    timings = models.JSONField(default=list)
+    audio = models.FileField(upload_to="audio/", blank=True)
+
+    class Meta:
+        ordering = ["experiment", "key"]
+        constraints = [
+            models.UniqueConstraint(fields=["experiment", "key"], name="phrase_key_unique"),
+        ]
+
+    def __str__(self):
+        return self.key
+
+
+class Stimulus(models.Model):
+    phrase = models.ForeignKey(Phrase, on_delete=models.CASCADE, related_name="stimuli")
+    condition = models.ForeignKey(Condition, on_delete=models.CASCADE, related_name="stimuli")
+    # The only name of this clip a browser sees (URLs, file names, form fields).
+    token = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    mp4 = models.FileField(upload_to="stimuli/")
+    webm = models.FileField(upload_to="stimuli/", blank=True)
+    poster = models.FileField(upload_to="stimuli/", blank=True)
+    duration_s = models.FloatField()
+    frame_count = models.PositiveIntegerField()
+
+    class Meta:
+        verbose_name_plural = "stimuli"
+        ordering = ["phrase", "condition"]
+        constraints = [
+            models.UniqueConstraint(fields=["phrase", "condition"], name="stimulus_unique"),
+            models.CheckConstraint(
+                condition=Q(duration_s__gt=0), name="stimulus_duration_positive"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.phrase.key} / {self.condition.name}"
+
+    def media_file(self, kind: str):
+        """The stored file for ``kind`` (``mp4``, ``webm`` or ``png`` for the poster), or None."""
+        field = {"mp4": self.mp4, "webm": self.webm, "png": self.poster}.get(kind)
+        return field if field else None
+
+
+class Participant(models.Model):
+    experiment = models.ForeignKey(
+        Experiment, on_delete=models.CASCADE, related_name="participants"
+    )
+    code = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    prolific_pid = models.CharField(max_length=64, blank=True)
+    study_id = models.CharField(max_length=64, blank=True)
+    session_id = models.CharField(max_length=64, blank=True)
+    user_agent = models.CharField(max_length=500, blank=True)
+    consented_at = models.DateTimeField()
+    instructions_read_at = models.DateTimeField(null=True, blank=True)
+    # Phrase primary keys in the order this participant sees them (server side only).
+    phrase_order = models.JSONField()
+    # Seeds the clip order of every page, so a reload shows the same order.
+    order_seed = models.BigIntegerField(default=ordering.new_seed)
+    pages_done = models.PositiveSmallIntegerField(default=0)
+    completion_code = models.CharField(max_length=16, default=ordering.completion_code)
+    completed_at = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["experiment", "consented_at"]
+        constraints = [
+            # The same Prolific participant coming back finds their own record.
+            models.UniqueConstraint(
+                fields=["experiment", "prolific_pid"],
+                condition=~Q(prolific_pid=""),
+                name="participant_prolific_pid_unique",
+            ),
+        ]
+
+    def __str__(self):
+        return self.code
+
+    def get_absolute_url(self):
+        return reverse("evaluation:participant", args=[self.code])
+
+    @classmethod
+    def enrol(cls, experiment: Experiment, external_ids: dict, user_agent: str) -> "Participant":
+        """A new participant of ``experiment`` with a phrase order drawn for them."""
+        seed = ordering.new_seed()
+        phrase_ids = list(experiment.phrases.values_list("pk", flat=True))
+        order = ordering.phrase_order(seed, phrase_ids, experiment.pages_per_participant())
+        return cls.objects.create(
+            experiment=experiment,
+            consented_at=timezone.now(),
+            phrase_order=order,
+            order_seed=seed,
+            user_agent=user_agent[:500],
+            **external_ids,
+        )
+
+    @property
+    def page_count(self) -> int:
+        return len(self.phrase_order)
+
+    @property
+    def is_complete(self) -> bool:
+        return self.completed_at is not None
+
+    def current_position(self) -> int:
+        """The 1-based page to show next (``page_count + 1`` once every page is done)."""
+        return self.pages_done + 1
+
+    def phrase_at(self, position: int) -> Phrase:
+        return Phrase.objects.get(pk=self.phrase_order[position - 1])
+
+    def clips_at(self, position: int) -> list[tuple[str, Stimulus]]:
+        """``(letter, stimulus)`` pairs of page ``position`` in this participant's drawn order."""
+        stimuli = list(self.phrase_at(position).stimuli.order_by("condition_id"))
+        order = ordering.clip_order(self.order_seed, position, len(stimuli))
+        return list(zip(ordering.letters(len(stimuli)), [stimuli[i] for i in order], strict=True))
+
+    def record_page(self) -> None:
+        """Count one more submitted page; the last one completes the survey."""
+        self.pages_done = self.responses.count()
+        if self.pages_done >= self.page_count and self.completed_at is None:
+            self.completed_at = timezone.now()
+        self.save(update_fields=["pages_done", "completed_at"])
+
+
+class Response(models.Model):
+    participant = models.ForeignKey(Participant, on_delete=models.CASCADE, related_name="responses")
+    phrase = models.ForeignKey(Phrase, on_delete=models.PROTECT, related_name="responses")
+    position = models.PositiveSmallIntegerField()
+    submitted_at = models.DateTimeField(default=timezone.now)
+
+    class Meta:
+        ordering = ["participant", "position"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["participant", "phrase"], name="response_once_per_phrase"
+            ),
+            models.UniqueConstraint(
+                fields=["participant", "position"], name="response_once_per_position"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.participant.code} page {self.position}"
+
+
+class Rating(models.Model):
+    response = models.ForeignKey(Response, on_delete=models.CASCADE, related_name="ratings")
+    stimulus = models.ForeignKey(Stimulus, on_delete=models.PROTECT, related_name="ratings")
+    score = models.PositiveSmallIntegerField()
+    play_count = models.PositiveSmallIntegerField()
+    seconds_played = models.FloatField()
+
+    class Meta:
+        ordering = ["response", "stimulus"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["response", "stimulus"], name="rating_once_per_stimulus"
+            ),
+            models.CheckConstraint(
+                condition=Q(score__gte=0, score__lte=100), name="rating_score_0_100"
+            ),
+            models.CheckConstraint(condition=Q(play_count__gte=1), name="rating_clip_played"),
+            models.CheckConstraint(
+                condition=Q(seconds_played__gte=0), name="rating_seconds_nonneg"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.stimulus}: {self.score}"
+
+    def to_dict(self) -> dict:
+        return {
+            "participant": self.response.participant.code,
+            "phrase": self.stimulus.phrase.key,
+            "condition": self.stimulus.condition.name,
+            "score": self.score,
+            "play_count": self.play_count,
+            "seconds_played": self.seconds_played,
+        }

@@ -1,0 +1,169 @@
+"""The participant's way through: entry and consent, instructions, one page per phrase, the end.
+
+Every URL carries a random code (experiment, participant, stimulus token); nothing a browser
+receives names a condition or a database id.
+"""
+
+from django.conf import settings
+from django.contrib import messages
+from django.db import IntegrityError, transaction
+from django.http import HttpResponse, StreamingHttpResponse
+from django.shortcuts import redirect, render
+from django.utils import timezone
+from django.views.decorators.http import (
+    require_GET,
+    require_http_methods,
+    require_POST,
+    require_safe,
+)
+
+from evaluation.access import (
+    experiment_for_code,
+    participant_for_code,
+    remember_participant,
+    remembered_participant,
+    stimulus_for_media,
+)
+from evaluation.forms import ConsentForm, PageRatingForm
+from evaluation.models import Participant, Rating, Response
+from evaluation.ranges import UnsatisfiableRange, parse_range, read_chunks
+
+ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
+MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
+EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
+
+
+@require_http_methods(["GET", "POST"])
+def entry(request, code):
+    """``/s/<experiment code>/``: the consent page; agreeing enrols a participant."""
+    experiment = experiment_for_code(code)
+    if not experiment.admits(request.user):
+        return render(request, "evaluation/closed.html", {"experiment": experiment})
+    participant = remembered_participant(request, experiment)
+    if participant is not None:
+        remember_participant(request, participant)
+        return redirect(participant)
+    form = ConsentForm(request.POST if request.method == "POST" else None)
+    if request.method == "POST" and form.is_valid():
+        ids = {field: request.GET.get(key, "").strip()[:64] for key, field in EXTERNAL_IDS.items()}
+        try:
+            with transaction.atomic():
+                participant = Participant.enrol(
+                    experiment, ids, request.headers.get("User-Agent", "")
+                )
+        except IntegrityError:  # the same Prolific id enrolled a moment ago
+            participant = experiment.participants.get(prolific_pid=ids["prolific_pid"])
+        remember_participant(request, participant)
+        return redirect(participant)
+    return render(request, "evaluation/consent.html", {"experiment": experiment, "form": form})
+
+
+@require_GET
+def participant_home(request, code):
+    """``/p/<participant code>/``: whatever comes next (instructions, a phrase page, the end)."""
+    participant = participant_for_code(code)
+    experiment = participant.experiment
+    remember_participant(request, participant)
+    if participant.is_complete:
+        return render(request, "evaluation/done.html", _done_context(participant))
+    if not experiment.admits(request.user):
+        return render(request, "evaluation/closed.html", {"experiment": experiment})
+    if participant.instructions_read_at is None:
+        return render(request, "evaluation/instructions.html", {"participant": participant})
+    return _phrase_page(request, participant, participant.current_position())
+
+
+@require_POST
+def start(request, code):
+    """Instructions read: go on to the first phrase."""
+    participant = participant_for_code(code)
+    if participant.instructions_read_at is None:
+        participant.instructions_read_at = timezone.now()
+        participant.save(update_fields=["instructions_read_at"])
+    return redirect(participant)
+
+
+@require_POST
+def submit_page(request, code, position):
+    """Store the ratings of page ``position``; a second submit of a page changes nothing."""
+    participant = participant_for_code(code)
+    if not 1 <= position <= participant.page_count:
+        return HttpResponse("No such page.", status=404, content_type="text/plain")
+    if position < participant.current_position() or participant.is_complete:
+        messages.info(request, ALREADY_SUBMITTED)
+        return redirect(participant)
+    if not participant.experiment.admits(request.user):
+        return render(request, "evaluation/closed.html", {"experiment": participant.experiment})
+    if position > participant.current_position() or participant.instructions_read_at is None:
+        return redirect(participant)
+    clips = participant.clips_at(position)
+    form = PageRatingForm(request.POST, letters=[letter for letter, _ in clips])
+    if not form.is_valid():
+        return _phrase_page(request, participant, position, form=form, status=400)
+    ratings = form.ratings()
+    try:
+        with transaction.atomic():
+            response = Response.objects.create(
+                participant=participant, phrase=clips[0][1].phrase, position=position
+            )
+            Rating.objects.bulk_create(
+                Rating(
+                    response=response,
+                    stimulus=stimulus,
+                    score=score,
+                    play_count=plays,
+                    seconds_played=seconds,
+                )
+                for letter, stimulus in clips
+                for score, plays, seconds in [ratings[letter]]
+            )
+            participant.record_page()
+    except IntegrityError:  # a concurrent second submit won the race
+        messages.info(request, ALREADY_SUBMITTED)
+    return redirect(participant)
+
+
+@require_safe
+def stimulus_media(request, token, kind):
+    """A stimulus's video or poster, with byte ranges and only neutral headers (no file name)."""
+    stimulus = stimulus_for_media(token, request.user)
+    stored = stimulus.media_file(kind)
+    if stored is None:
+        return HttpResponse("No such media.", status=404, content_type="text/plain")
+    path, size = stored.path, stored.size
+    content_type = MEDIA_TYPES[kind]
+    try:
+        byte_range = parse_range(request.headers.get("Range"), size)
+    except UnsatisfiableRange:
+        response = HttpResponse(status=416)
+        response["Content-Range"] = f"bytes */{size}"
+        return response
+    first, last = byte_range or (0, size - 1)
+    response = StreamingHttpResponse(read_chunks(path, first, last), content_type=content_type)
+    if byte_range:
+        response.status_code = 206
+        response["Content-Range"] = f"bytes {first}-{last}/{size}"
+    response["Content-Length"] = str(last - first + 1)
+    response["Accept-Ranges"] = "bytes"
+    response["Cache-Control"] = "private, max-age=3600"
+    return response
+
+
+def _phrase_page(request, participant, position, form=None, status=200):
+    context = {
+        "participant": participant,
+        "experiment": participant.experiment,
+        "position": position,
+        "clips": participant.clips_at(position),
+        "errors": form.messages() if form else [],
+        "mute_clips": settings.SURVEY_MUTE_CLIPS,
+    }
+    return render(request, "evaluation/phrase.html", context, status=status)
+
+
+def _done_context(participant):
+    return {
+        "participant": participant,
+        "experiment": participant.experiment,
+        "return_link": participant.experiment.completion_link(participant.completion_code),
+    }

@@ -1,0 +1,47 @@
+"""Chromium through Playwright's sync API against pytest-django's live server."""
+
+import os
+
+import pytest
+
+from tests.evaluation.factories import build_experiment
+
+# Playwright's sync API runs an event loop in this thread; Django's ORM calls from the test are
+# still synchronous and safe here.
+os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = "true"
+
+CHROMIUM_PATH = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--no-first-run", "--autoplay-policy=no-user-gesture-required",
+]  # fmt: skip
+# Distinctive primary keys (conditions 9000+, phrases 9100+, stimuli 9200+) for the blinding crawl.
+FIRST_PK = 9000
+
+
+@pytest.fixture(scope="session")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        chromium = playwright.chromium.launch(executable_path=CHROMIUM_PATH, args=CHROMIUM_ARGS)
+        yield chromium
+        chromium.close()
+
+
+@pytest.fixture
+def page(browser):
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    context.set_default_timeout(15_000)
+    yield context.new_page()
+    context.close()
+
+
+@pytest.fixture
+def survey(transactional_db, clips, live_server, settings):
+    """An open 3-phrase experiment on the live server; clips muted for a headless browser."""
+    settings.SURVEY_MUTE_CLIPS = True
+    return build_experiment(
+        clips, phrase_count=3, first_pk=FIRST_PK,
+        completion_url="https://app.prolific.com/submissions/complete?cc={code}",
+    )  # fmt: skip

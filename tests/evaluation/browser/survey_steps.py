@@ -1,0 +1,81 @@
+"""What a participant does in the browser, step by step, with the mouse or with the keyboard."""
+
+from playwright.sync_api import Page, expect
+
+LETTERS = ["A", "B", "C", "D"]
+
+
+def open_survey(page: Page, live_server, experiment, query: str = "") -> None:
+    page.goto(live_server.url + experiment.get_absolute_url() + query)
+
+
+def consent_and_start_with_mouse(page: Page) -> None:
+    page.get_by_label("I have read the information above").check()
+    page.get_by_role("button", name="Agree and continue").click()
+    page.get_by_role("button", name="Start").click()
+    expect(page.locator("#progress")).to_contain_text("Phrase 1 /")
+
+
+def watch_every_clip_with_mouse(page: Page) -> None:
+    for letter in LETTERS:
+        page.get_by_role("button", name=f"Play clip {letter}").click()
+    for letter in LETTERS:
+        expect(page.get_by_label(f"Clip {letter} rating")).to_be_enabled()
+
+
+def rate_with_mouse(page: Page, fractions: list[float]) -> list[int]:
+    """Click each slider at ``fraction`` of its width; returns the values the sliders show."""
+    values = []
+    for letter, fraction in zip(LETTERS, fractions, strict=True):
+        slider = page.get_by_label(f"Clip {letter} rating")
+        box = slider.bounding_box()
+        page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
+        value = int(slider.input_value())
+        expect(page.locator(f"#value-{letter}")).to_have_text(f"Value: {value}")
+        values.append(value)
+    return values
+
+
+def tab_to(page: Page, selector: str, limit: int = 40) -> None:
+    """Press Tab until the focused element matches ``selector``."""
+    for _ in range(limit):
+        page.keyboard.press("Tab")
+        if page.evaluate("s => document.activeElement.matches(s)", selector):
+            return
+    raise AssertionError(f"Tab never reached {selector}")
+
+
+def consent_and_start_with_keyboard(page: Page) -> None:
+    tab_to(page, "#consent")
+    page.keyboard.press("Space")
+    tab_to(page, "button[type=submit]")
+    page.keyboard.press("Enter")
+    page.wait_for_url("**/p/**")
+    tab_to(page, "button[type=submit]")
+    page.keyboard.press("Enter")
+    expect(page.locator("#progress")).to_contain_text("Phrase 1 /")
+
+
+def watch_and_rate_with_keyboard(page: Page, steps: list[int]) -> list[int]:
+    """Play every clip with Space, then move each slider ``steps`` arrow presses from its start."""
+    for letter in LETTERS:
+        tab_to(page, f"#play-{letter}")
+        page.keyboard.press("Space")
+    for letter in LETTERS:
+        expect(page.locator(f"#score-{letter}")).to_be_enabled()
+    values = []
+    for letter, step in zip(LETTERS, steps, strict=True):
+        tab_to(page, f"#score-{letter}")
+        for _ in range(abs(step)):
+            page.keyboard.press("ArrowRight" if step > 0 else "ArrowLeft")
+        values.append(int(page.locator(f"#score-{letter}").input_value()))
+    tab_to(page, "#submit")
+    return values
+
+
+def tokens_on_page(page: Page) -> list[str]:
+    """The clip tokens in the order the page shows them (from the mp4 sources)."""
+    sources = page.locator("video source[type='video/mp4']").evaluate_all(
+        "els => els.map(e => e.getAttribute('src'))"
+    )
+    return [src.rsplit("/", 1)[-1].removesuffix(".mp4") for src in sources]

@@ -1,0 +1,49 @@
+"""Fixtures for the survey tests: real clips made once per session, media in a temporary folder."""
+
+import pytest
+
+from tests.evaluation.media import make_clip_set
+
+
+@pytest.fixture(scope="session")
+def clips(tmp_path_factory):
+    """Generated media: ``mp4``/``webm`` (1 s), ``long_mp4`` (1.4 s), ``poster``, ``wav``, ``text``."""
+    return make_clip_set(tmp_path_factory.mktemp("clips"))
+
+
+@pytest.fixture(autouse=True)
+def media_root(settings, tmp_path):
+    """Every test stores media in its own empty folder."""
+    settings.MEDIA_ROOT = tmp_path / "media"
+    return settings.MEDIA_ROOT
+
+
+@pytest.fixture
+def experiment(db, clips):
+    """An open experiment: 3 phrases x the study's 4 conditions, with real clip files."""
+    from tests.evaluation.factories import build_experiment
+
+    return build_experiment(clips, phrase_count=3)
+
+
+@pytest.fixture
+def participant(experiment):
+    """A participant of ``experiment`` who has consented and read the instructions."""
+    from django.utils import timezone
+
+    from evaluation.models import Participant
+
+    enrolled = Participant.enrol(experiment, {}, "pytest")
+    enrolled.instructions_read_at = timezone.now()
+    enrolled.save()
+    return enrolled
+
+
+def ratings_post(letters, scores=None, plays=1, ended="1"):
+    """POST data for one phrase page: every clip played once to its end, with ``scores``."""
+    scores = scores or [50 + i for i in range(len(letters))]
+    data = {}
+    for letter, score in zip(letters, scores, strict=True):
+        data |= {f"score_{letter}": score, f"plays_{letter}": plays,
+                 f"seconds_{letter}": 1.0, f"ended_{letter}": ended}  # fmt: skip
+    return data

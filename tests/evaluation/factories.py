@@ -1,0 +1,100 @@
+"""Building experiments for the survey tests: manifests on disk, or rows straight in the database."""
+
+import json
+from pathlib import Path
+
+from django.core.files import File
+from django.core.files.storage import default_storage
+
+from evaluation.models import Condition, Experiment, Phrase, Stimulus
+
+# The study's four conditions (chapter 5).
+CONDITIONS = [
+    ("ground_truth", "reference"),
+    ("rnn", "system"),
+    ("random_rnn", "system"),
+    ("encoder_decoder", "system"),
+]
+
+
+def manifest_data(clips: dict[str, Path], phrase_count: int = 3, **overrides) -> dict:
+    """A valid manifest (as a dict) whose stimuli point at the generated ``clips``."""
+    data = {
+        "slug": "head-motion-test",
+        "title": "Head Motion Survey",
+        "instructions": "Rate how natural the head motion looks.",
+        "score_bands": "study",
+        "slider_start": 50,
+        "phrases_per_participant": phrase_count,
+        "completion_url": "https://app.prolific.com/submissions/complete?cc={code}",
+        "conditions": [{"name": name, "role": role} for name, role in CONDITIONS],
+        "phrases": [
+            {
+                "key": f"utt-{i:04d}",
+                "text": f"phrase number {i}",
+                "timings": [["phrase", 0.1, 0.4], ["number", 0.45, 0.8]],
+                "audio": str(clips["wav"]),
+                "stimuli": {
+                    name: {"mp4": str(clips["mp4"]), "webm": str(clips["webm"]),
+                           "poster": str(clips["poster"])}
+                    for name, _ in CONDITIONS
+                },
+            }
+            for i in range(phrase_count)
+        ],
+    }  # fmt: skip
+    data.update(overrides)
+    return data
+
+
+def write_manifest(folder: Path, data: dict) -> Path:
+    path = folder / "manifest.json"
+    path.write_text(json.dumps(data, indent=2))
+    return path
+
+
+def build_experiment(
+    clips: dict[str, Path],
+    phrase_count: int = 3,
+    status: str = Experiment.Status.OPEN,
+    first_pk: int | None = None,
+    **fields,
+) -> Experiment:
+    """An experiment with the study's conditions, saved straight to the database and storage.
+
+    ``first_pk`` gives conditions, phrases and stimuli explicit, distinctive primary keys
+    (conditions from ``first_pk``, phrases from ``first_pk + 100``, stimuli from ``+ 200``) so a
+    test can look for them in what the browser received.
+    """
+    experiment = Experiment.objects.create(
+        slug=fields.pop("slug", "head-motion-test"),
+        title=fields.pop("title", "Head Motion Survey"),
+        instructions="Rate how natural the head motion looks.",
+        phrases_per_participant=phrase_count,
+        status=status,
+        **fields,
+    )
+
+    def pk(offset, i):
+        return None if first_pk is None else first_pk + offset + i
+
+    conditions = [
+        Condition.objects.create(pk=pk(0, i), experiment=experiment, name=name, role=role)
+        for i, (name, role) in enumerate(CONDITIONS)
+    ]
+    for i in range(phrase_count):
+        phrase = Phrase.objects.create(
+            pk=pk(100, i), experiment=experiment, key=f"utt-{i:04d}", text=f"phrase number {i}"
+        )
+        for j, condition in enumerate(conditions):
+            stimulus = Stimulus(
+                pk=pk(200, i * len(conditions) + j), phrase=phrase, condition=condition,
+                duration_s=1.0, frame_count=25,
+            )  # fmt: skip
+            for kind, key in (("mp4", "mp4"), ("webm", "webm"), ("poster", "poster")):
+                with open(clips[key], "rb") as handle:
+                    suffix = Path(clips[key]).suffix
+                    name = default_storage.save(f"stimuli/{stimulus.token}{suffix}", File(handle))
+                getattr(stimulus, kind).name = name
+            stimulus.save()
+    return experiment
