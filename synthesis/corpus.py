@@ -344,13 +344,12 @@ def build_procedural(
     Deterministic from ``seed`` whatever ``workers`` is. ``progress(done, total)`` is called as
     utterances finish. Raises :class:`CorpusError` if ``out_dir`` exists and ``force`` is false.
     """
-    from synthesis import procedural, tts
+    from synthesis import procedural
 
     if n_utterances < 1:
         raise ValueError(f"n_utterances must be at least 1, got {n_utterances}")
     started = time.monotonic()
-    available = set(tts.list_voices())
-    voices = [v for v in procedural.VOICES if v in available] or ["en-us"]
+    voices = [v for v in procedural.VOICES if _voice_works(v)] or ["en-us"]
     speakers = procedural.make_speakers(seed, voices)
     writer = CorpusWriter(out_dir, force=force)
     try:
@@ -382,12 +381,28 @@ def build_procedural(
         raise
 
 
+def _voice_works(voice: str) -> bool:
+    from synthesis import tts
+
+    try:
+        tts.speak("hello", voice=voice)
+    except tts.TtsError:
+        return False
+    return True
+
+
 def _map(function, jobs: Sequence, workers: int):
-    """``map`` over processes (fork) when ``workers`` > 1, in order."""
-    if workers <= 1:
-        yield from map(function, jobs)
-        return
+    """``map`` over worker processes, a fresh process per job, results in order.
+
+    eSpeak NG keeps state between calls in the library (its output for a text shifts by a few
+    samples with what was spoken before, and re-initialising does not reset it), so each
+    utterance is synthesised in a new process forked from a fork server that has imported the
+    modules but not started eSpeak: every utterance starts from the same engine state, and the
+    corpus is the same whatever ``workers`` is and whichever worker takes which utterance.
+    """
     import multiprocessing
 
-    with multiprocessing.get_context("fork").Pool(workers) as pool:
-        yield from pool.imap(function, jobs, chunksize=8)
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["numpy", "scipy.signal", "synthesis.procedural", "synthesis.tts"])
+    with context.Pool(workers, maxtasksperchild=1) as pool:
+        yield from pool.imap(function, jobs, chunksize=1)

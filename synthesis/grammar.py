@@ -227,7 +227,7 @@ AGREEMENTS = [
     "yep",
     "totally",
 ]
-DISCOURSE = ["well", "so", "and", "but", "actually", "you know", "i mean", "like", "anyway"]
+DISCOURSE = ["well", "actually", "you know", "i mean", "like", "anyway", "oh"]
 CONJUNCTIONS = ["and", "but", "because", "so", "although", "and then", "but then"]
 CONTRACTED_SUBJECTS = ["i'm", "we're", "they're", "you're", "it's", "that's", "she's", "he's"]
 

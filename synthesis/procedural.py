@@ -84,11 +84,23 @@ class SpeakerProfile:
         return asdict(self)
 
 
-VOICES = ("en-us", "en-gb", "en-gb-scotland", "en-gb-x-rp", "en-us", "en-gb-x-gbclan", "en-029")
+# One eSpeak NG voice per speaker, accents cycling; speakers also differ in pitch and rate.
+# Only base voices: the "+f2"-style variants add breath noise that eSpeak NG does not draw
+# reproducibly, which would make the corpus differ from build to build.
+VOICES = (
+    "en-us",
+    "en-gb-x-rp",
+    "en-gb-scotland",
+    "en-us-nyc",
+    "en-gb-x-gbclan",
+    "en-029",
+    "en-gb-x-gbcwmd",
+    "en-gb",
+)
 
 
 def make_speakers(seed: int, voices: list[str] | None = None) -> list[SpeakerProfile]:
-    """The corpus's 13 speakers, drawn from ``seed`` (voices cycle through what eSpeak has)."""
+    """The corpus's 13 speakers, drawn from ``seed``; ``voices`` (default :data:`VOICES`) cycle."""
     rng = np.random.default_rng([seed, 10_000])
     voices = list(voices or VOICES)
     speakers = []
@@ -96,9 +108,9 @@ def make_speakers(seed: int, voices: list[str] | None = None) -> list[SpeakerPro
         speakers.append(
             SpeakerProfile(
                 id=f"spk{i + 1:02d}",
-                voice=voices[i % len(voices)] + ("+f2" if i % 2 else ""),
+                voice=voices[i % len(voices)],
                 rate_wpm=int(rng.integers(150, 200)),
-                pitch=int(rng.integers(30, 70)),
+                pitch=int(rng.integers(25, 80)),
                 rest_deg=tuple(float(v) for v in rng.normal(0.0, [3.0, 2.0, 4.0])),
                 amplitude=float(rng.uniform(0.7, 1.4)),
                 trigger_probability=float(rng.uniform(0.75, 0.95)),

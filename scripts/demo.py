@@ -1,0 +1,160 @@
+"""``make demo``: build what the study's survey needs, then serve it on http://127.0.0.1:8000.
+
+1. the procedural corpus (var/corpus; about 2 minutes the first time) - PROCEDURAL DATA;
+2. the trained models (committed under models/; see README for why);
+3. the study's stimuli: 9 test phrases x 4 conditions, rendered with audio (var/demo/stimuli);
+4. the database (var/db.sqlite3), an admin account and the experiment;
+5. the background worker (django-tasks' db_worker) and the web server.
+
+Everything already built is reused, so a second run starts in seconds. Ctrl-C stops both
+processes.
+"""
+
+import os
+import secrets
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+VAR = ROOT / "var"
+CORPUS = VAR / "corpus"
+MODELS = ROOT / "models"
+STIMULI = VAR / "demo" / "stimuli"
+PASSWORD_FILE = VAR / "demo" / "admin-password.txt"
+ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
+SLUG = "head-motion-2017"
+
+
+def say(message: str) -> None:
+    print(f"[demo] {message}", flush=True)
+
+
+def run(*args: str) -> None:
+    subprocess.run([sys.executable, *args], cwd=ROOT, check=True)
+
+
+def ensure_corpus() -> None:
+    from synthesis.cli import print_summary
+    from synthesis.corpus import Corpus, build_procedural
+
+    if (CORPUS / "manifest.json").exists():
+        say(f"corpus: reusing {CORPUS.relative_to(ROOT)}")
+        return
+    say("corpus: building the procedural corpus (about 2 minutes on two cores)")
+    started = time.monotonic()
+    build_procedural(CORPUS, progress=None)
+    say(f"corpus: built in {time.monotonic() - started:.0f} s")
+    print_summary(Corpus.open(CORPUS).summary())
+
+
+def ensure_models() -> None:
+    from synthesis.corpus import Corpus
+    from synthesis.models import read_checkpoint
+
+    fingerprint = Corpus.open(CORPUS).fingerprint()
+    for name in ("rnn", "encdec"):
+        path = MODELS / f"{name}.pt"
+        if not path.exists():
+            raise SystemExit(f"error: {path} is missing; train it with `make models`")
+        trained_on = read_checkpoint(path).get("data_fingerprint")
+        if trained_on != fingerprint:
+            say(
+                f"warning: {path.name} was trained on corpus {trained_on}, this corpus is "
+                f"{fingerprint}; retrain with `make models` for matching results"
+            )
+    say("models: using the committed checkpoints in models/")
+
+
+def ensure_django(manifest: Path) -> str:
+    """Migrate, create the admin and the experiment; returns the participant link path."""
+    os.environ.setdefault("DJANGO_SETTINGS_MODULE", "config.settings")
+    run("manage.py", "migrate", "--no-input", "-v", "0")
+    import django
+
+    django.setup()
+    from django.contrib.auth import get_user_model
+
+    from evaluation.models import Experiment
+
+    User = get_user_model()
+    if not PASSWORD_FILE.exists():
+        PASSWORD_FILE.parent.mkdir(parents=True, exist_ok=True)
+        PASSWORD_FILE.write_text(secrets.token_urlsafe(12) + "\n")
+    password = PASSWORD_FILE.read_text().strip()
+    admin, created = User.objects.get_or_create(
+        username="admin", defaults={"is_staff": True, "is_superuser": True}
+    )
+    if created or not admin.check_password(password):
+        admin.set_password(password)
+        admin.save()
+    say(f"admin: http://{ADDRESS}/admin/  user admin  password {password}")
+
+    if not Experiment.objects.filter(slug=SLUG).exists():
+        say("experiment: importing the study's experiment")
+        run("manage.py", "import_experiment", str(manifest), "--open")
+    experiment = Experiment.objects.get(slug=SLUG)
+    if experiment.status != Experiment.Status.OPEN:
+        experiment.status = Experiment.Status.OPEN
+        experiment.save(update_fields=["status"])
+    return f"/s/{experiment.code}/"
+
+
+def wait_until_up(url: str, timeout_s: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with urllib.request.urlopen(url, timeout=2):
+                return
+        except OSError:
+            time.sleep(0.3)
+    raise SystemExit(f"error: the server did not answer on {url} within {timeout_s:.0f} s")
+
+
+def serve(link: str) -> int:
+    worker = subprocess.Popen([sys.executable, "manage.py", "db_worker"], cwd=ROOT)
+    # --insecure: serve the survey's CSS and JS with DEBUG off (a local demo, not a deployment).
+    server = subprocess.Popen(
+        [sys.executable, "manage.py", "runserver", ADDRESS, "--noreload", "--insecure"], cwd=ROOT
+    )
+    try:
+        wait_until_up(f"http://{ADDRESS}{link}")
+        say("the survey is up (results on this corpus are on PROCEDURAL DATA)")
+        say(f"participant link: http://{ADDRESS}{link}")
+        say(
+            f"researcher admin: http://{ADDRESS}/admin/ (password in {PASSWORD_FILE.relative_to(ROOT)})"
+        )
+        say("Ctrl-C stops the server and the worker")
+        return server.wait()
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        for process in (server, worker):
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        for process in (server, worker):
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+
+
+def main() -> int:
+    sys.path.insert(0, str(ROOT))
+    os.chdir(ROOT)
+    started = time.monotonic()
+    ensure_corpus()
+    ensure_models()
+    from scripts.study_stimuli import build
+
+    manifest = build(CORPUS, MODELS, STIMULI, log=say)
+    link = ensure_django(manifest)
+    say(f"ready in {time.monotonic() - started:.0f} s")
+    return serve(link)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

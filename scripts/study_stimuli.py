@@ -1,0 +1,208 @@
+"""The study's stimuli (section 5.1): 9 test phrases of 5 to 9 s x 4 conditions, rendered.
+
+Conditions: the recorded motion (ground truth; on the procedural corpus this is the procedural
+motion), the RNN, the same RNN fed random words with the true timings, and the encoder-decoder.
+Rotations only, no eyes or lips, as in the study. All clips of a phrase have the same number of
+frames and the phrase's audio.
+
+The result is a folder with the clips and a ``manifest.json`` in the format that
+``python manage.py import_experiment`` reads. A ``stamp.json`` records what the clips were made
+from (corpus and checkpoint fingerprints, phrase keys); when it matches, nothing is rebuilt.
+
+    python -m scripts.study_stimuli --corpus var/corpus --models models --out var/demo/stimuli
+"""
+
+import argparse
+import hashlib
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+CONDITIONS = (
+    # (name in the experiment, role, model name in synthesis.synthesize or None for the recording)
+    ("ground_truth", "reference", None),
+    ("rnn", "system", "rnn"),
+    ("random_rnn", "system", "rnn_random_words"),
+    ("encoder_decoder", "system", "encdec"),
+)
+N_PHRASES = 9
+MIN_S, MAX_S = 5.0, 9.0
+PHRASE_SEED = 2017
+STAMP_VERSION = 1
+
+INSTRUCTIONS = (
+    "You will see short videos of a talking head, several for each phrase, and hear the phrase "
+    "spoken. Only the head moves: there is no eye movement and no lip movement. Watch every clip "
+    "to the end, then rate how natural its head motion looks on the scale below. The clips of a "
+    "phrase are shown in a random order, and their labels tell you nothing about them."
+)
+
+
+def file_digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
+def choose_phrases(corpus, n: int = N_PHRASES, seed: int = PHRASE_SEED):
+    """``n`` test-split utterances with audio lasting 5 to 9 s, drawn from ``seed``."""
+    candidates = [
+        u
+        for u in corpus.split("test")
+        if MIN_S <= u.duration_s <= MAX_S and u.audio_path is not None
+    ]
+    if len(candidates) < n:
+        raise SystemExit(
+            f"error: the test split has {len(candidates)} utterances of {MIN_S:g} to {MAX_S:g} s "
+            f"with audio; the study's experiment needs {n}"
+        )
+    picks = np.random.default_rng(seed).choice(len(candidates), size=n, replace=False)
+    return [candidates[i] for i in sorted(picks)]
+
+
+def condition_motions(utterance, models: dict, vectors, index: int) -> dict:
+    """Motion at 25 fps for each condition, all with the ground truth's number of frames."""
+    from synthesis import FPS
+    from synthesis.motion import resample
+    from synthesis.synthesize import synthesize_words
+
+    truth = resample(utterance.motion, FPS)
+    duration_s = truth.n_frames / FPS
+    motions = {}
+    for name, _role, model_name in CONDITIONS:
+        if model_name is None:
+            motions[name] = truth
+            continue
+        model, is_control = models[model_name]
+        motion = synthesize_words(
+            utterance.words,
+            model,
+            vectors,
+            duration_s=duration_s,
+            random_words_seed=PHRASE_SEED + index if is_control else None,
+        )
+        if motion.n_frames != truth.n_frames:
+            raise RuntimeError(f"{name}: {motion.n_frames} frames, ground truth {truth.n_frames}")
+        motions[name] = motion
+    return motions
+
+
+def _render(job) -> str:
+    """Render one clip in a worker process (each has its own OpenGL context)."""
+    motion_path, audio_path, out_dir, stem = job
+    from renderer.clip import render_clip
+    from synthesis.io import load_motion
+
+    render_clip(load_motion(motion_path), Path(out_dir), audio=Path(audio_path), stem=stem)
+    return stem
+
+
+def build(corpus_dir: Path, models_dir: Path, out: Path, workers: int = 2, log=print) -> Path:
+    """Make (or reuse) the stimuli and their manifest under ``out``; returns the manifest path."""
+    from synthesis.corpus import Corpus
+    from synthesis.embeddings import load_default
+    from synthesis.io import save_motion
+    from synthesis.synthesize import checkpoint_for, load_named
+
+    corpus = Corpus.open(corpus_dir)
+    phrases = choose_phrases(corpus)
+    model_names = sorted({m for _, _, m in CONDITIONS if m})
+    stamp = {
+        "version": STAMP_VERSION,
+        "corpus": corpus.fingerprint(),
+        "models": {m: file_digest(checkpoint_for(m, models_dir)[0]) for m in model_names},
+        "phrases": [u.id for u in phrases],
+    }
+    manifest_path = out / "manifest.json"
+    stamp_path = out / "stamp.json"
+    if (
+        manifest_path.exists()
+        and stamp_path.exists()
+        and json.loads(stamp_path.read_text()) == stamp
+    ):
+        log(f"stimuli: reusing {out} ({len(phrases)} phrases x {len(CONDITIONS)} conditions)")
+        return manifest_path
+
+    log(
+        f"stimuli: synthesising and rendering {len(phrases)} phrases x {len(CONDITIONS)} conditions into {out}"
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    stamp_path.unlink(missing_ok=True)
+    vectors = load_default()
+    models = {m: load_named(m, models_dir) for m in model_names}
+    jobs, entries = [], []
+    for index, utterance in enumerate(phrases):
+        folder = out / utterance.id
+        folder.mkdir(exist_ok=True)
+        stimuli = {}
+        for name, motion in condition_motions(utterance, models, vectors, index).items():
+            motion_path = folder / f"{name}.npz"
+            save_motion(motion_path, motion)
+            jobs.append((motion_path, utterance.audio_path, folder, name))
+            stimuli[name] = {
+                "mp4": f"{utterance.id}/{name}.mp4",
+                "webm": f"{utterance.id}/{name}.webm",
+                "poster": f"{utterance.id}/{name}.png",
+            }
+        entries.append(
+            {
+                "key": utterance.id,
+                "text": utterance.transcript,
+                "timings": [[w.word, w.start_s, w.end_s] for w in utterance.words],
+                "audio": str(utterance.audio_path.resolve()),
+                "stimuli": stimuli,
+            }
+        )
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        for done, stem in enumerate(pool.map(_render, jobs), start=1):
+            log(f"  rendered {done}/{len(jobs)} ({stem})")
+    notice = (
+        " (procedural corpus: PROCEDURAL DATA, not recordings of people)"
+        if corpus.procedural
+        else ""
+    )
+    manifest = {
+        "slug": "head-motion-2017",
+        "title": "Head Motion Survey",
+        "instructions": INSTRUCTIONS,
+        "score_bands": "study",
+        "slider_start": 50,
+        "phrases_per_participant": len(phrases),
+        "conditions": [{"name": name, "role": role} for name, role, _ in CONDITIONS],
+        "phrases": entries,
+        "source": f"{corpus.root}{notice}",
+    }
+    manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
+    stamp_path.write_text(json.dumps(stamp, indent=2) + "\n")
+    return manifest_path
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--corpus",
+        type=Path,
+        default=Path("var/corpus"),
+        help="corpus directory (default var/corpus)",
+    )
+    parser.add_argument(
+        "--models", type=Path, default=Path("models"), help="checkpoint directory (default models)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("var/demo/stimuli"),
+        help="output folder (default var/demo/stimuli)",
+    )
+    parser.add_argument("--workers", type=int, default=2, help="rendering processes (default 2)")
+    args = parser.parse_args(argv)
+    if args.workers < 1:
+        parser.error("--workers must be at least 1")
+    print(build(args.corpus, args.models, args.out, args.workers))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""Building the procedural corpus end to end (eSpeak NG, motion rules, files), and the CLI."""
+
+import numpy as np
+import pytest
+
+from synthesis.cli import cli
+from synthesis.corpus import Corpus, build_procedural
+from synthesis.embeddings import load_default
+from synthesis.grammar import Grammar
+from synthesis.text import prepare_words, tokenise
+from synthesis.timing import Word
+
+
+@pytest.fixture(scope="module")
+def tiny_corpus(tmp_path_factory):
+    return build_procedural(
+        tmp_path_factory.mktemp("c") / "corpus", n_utterances=30, seed=5, workers=2
+    )
+
+
+def test_every_word_the_grammar_makes_is_in_the_glove_vocabulary():
+    vectors = load_default()
+    grammar = Grammar(np.random.default_rng(0))
+    unknown = set()
+    for _ in range(3000):
+        words = tokenise(grammar.utterance().text()).words
+        timed = [Word(w, i, i + 0.5) for i, w in enumerate(words)]
+        unknown |= {w.word for w in prepare_words(timed, vectors) if w.word not in vectors}
+    assert not unknown
+
+
+@pytest.mark.slow
+def test_a_built_corpus_has_timed_words_motion_audio_and_a_split(tiny_corpus):
+    corpus = Corpus.open(tiny_corpus.root)
+    assert corpus.procedural and "PROCEDURAL DATA" in corpus.manifest["notice"]
+    assert len(corpus) == 30 and len(corpus.manifest["speakers"]) == 13
+    for u in corpus.utterances:
+        assert 2.0 <= u.duration_s <= 10.0
+        assert u.motion.fps == 100 and u.motion.n_frames == round(u.duration_s * 100)
+        assert u.words[0].start_s >= 0 and u.words[-1].end_s <= u.duration_s + 1e-6
+        assert u.audio_path.stat().st_size > 44 + 2 * 16000
+    sizes = [len(corpus.split(s)) for s in ("train", "val", "test")]
+    assert sizes == [24, 3, 3]
+
+
+@pytest.mark.slow
+def test_the_build_is_deterministic_whatever_the_number_of_workers(tiny_corpus, tmp_path):
+    again = build_procedural(tmp_path / "again", n_utterances=30, seed=5, workers=1)
+    assert again.fingerprint() == tiny_corpus.fingerprint()
+    a, b = tiny_corpus.utterances[7], again.utterances[7]
+    np.testing.assert_array_equal(a.motion.data, b.motion.data)
+
+
+@pytest.mark.slow
+def test_corpus_info_prints_size_duration_speakers_and_split(tiny_corpus, capsys):
+    assert cli(["corpus", "info", str(tiny_corpus.root)]) == 0
+    out = capsys.readouterr().out
+    assert "PROCEDURAL DATA" in out
+    assert "utterances  30 (30 with audio)" in out
+    assert "speakers    13: spk01 (3)" in out
+    assert "train 24 / val 3 / test 3" in out
+
+
+@pytest.mark.slow
+def test_features_summarises_one_utterances_input(tiny_corpus, capsys):
+    uid = tiny_corpus.split("test")[0].id
+    assert (
+        cli(
+            [
+                "features",
+                "--corpus",
+                str(tiny_corpus.root),
+                "--utterance",
+                uid,
+                "--kind",
+                "repeated",
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert f"utterance {uid} (PROCEDURAL DATA)" in out
+    assert "x 50 dims" in out and "unknown     none" in out
+
+
+def test_corpus_info_on_a_folder_that_is_not_a_corpus_fails_clearly(tmp_path, capsys):
+    assert cli(["corpus", "info", str(tmp_path)]) == 2
+    assert "no manifest.json" in capsys.readouterr().err
+
+
+def test_build_refuses_to_replace_an_existing_corpus(tiny_corpus, capsys):
+    assert cli(["corpus", "build", "--out", str(tiny_corpus.root), "--n", "3", "--quiet"]) == 2
+    assert "already exists" in capsys.readouterr().err
+
+
+def test_build_rejects_a_non_positive_count():
+    with pytest.raises(SystemExit):
+        cli(["corpus", "build", "--n", "0"])
