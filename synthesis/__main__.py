@@ -1,0 +1,5 @@
+import sys
+
+from synthesis.cli import cli
+
+sys.exit(cli())
