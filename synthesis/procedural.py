@@ -9,10 +9,12 @@ rate of one of 13 speakers (word timings from eSpeak's word events), and gets 6-
 100 Hz made of
 
 * the speaker's rest posture and a slow drift (an Ornstein-Uhlenbeck process, about 2 s time
-  constant), pulled back towards rest in pauses (stronger mean reversion in silence);
-* speech-related micro-motion: band-limited (0.5 to 4 Hz) noise whose amplitude follows the
-  speaking envelope, and a small pitch pulse at each word onset (timing-only information, which
-  the random-word control can also learn);
+  constant, 0.5 to 1.2 degrees), pulled back towards rest in pauses (stronger mean reversion in
+  silence);
+* speech-related motion that depends on timing only (which the random-word control can learn
+  as well as the RNN): a speaking posture (the chin lifts by about 1.5 degrees while speaking
+  and settles in pauses), a 1-degree pitch pulse at each word onset, and band-limited (0.5 to
+  4 Hz) noise whose amplitude follows the speaking envelope;
 * gestures triggered by what is said, after McClave (2000), Heylen (2005) and Busso et al. (2007):
 
   ========================  ===================================================================
@@ -115,7 +117,7 @@ def make_speakers(seed: int, voices: list[str] | None = None) -> list[SpeakerPro
                 amplitude=float(rng.uniform(0.7, 1.4)),
                 trigger_probability=float(rng.uniform(0.75, 0.95)),
                 jitter_s=float(rng.uniform(0.04, 0.09)),
-                drift_deg=float(rng.uniform(0.8, 2.0)),
+                drift_deg=float(rng.uniform(0.5, 1.2)),
                 nod_hz=float(rng.uniform(1.9, 2.5)),
                 shake_hz=float(rng.uniform(2.2, 3.0)),
                 tilt_side=float(rng.choice([-1.0, 1.0])),
@@ -217,8 +219,11 @@ def generate_motion(
     # Speech-related micro-motion: timing-only information.
     for axis, scale in ((RX, 0.7), (RZ, 0.3), (RY, 0.5)):
         rot[:, axis] += scale * envelope * _bandlimited_noise(rng, n, fps, 0.5, 4.0)
+    posture = np.zeros_like(t)
     for w in words:
-        rot[:, RX] += 0.6 * _pulse(t, w.start_s + rng.normal(0, 0.02), 0.1, 0.25)
+        posture = np.maximum(posture, _smooth_box(t, w.start_s, w.end_s, ramp_s=0.3))
+        rot[:, RX] += 1.0 * _pulse(t, w.start_s + rng.normal(0, 0.02), 0.1, 0.25)
+    rot[:, RX] -= 1.5 * amp * posture
 
     def fires() -> bool:
         return bool(rng.random() < speaker.trigger_probability)
