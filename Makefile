@@ -12,7 +12,7 @@ PYTEST_ARGS ?=
 
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test test-quick lint bench clean-venv
+.PHONY: demo test test-quick lint bench models clean-venv
 
 $(DEB_STAMP):
 	@mkdir -p $(VENV)
@@ -45,6 +45,15 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+
+# Retrain the committed checkpoints on the procedural corpus (about 30 minutes on two cores),
+# then write their metrics on the test split.
+models: $(STAMP)
+	@[ -f var/corpus/manifest.json ] || $(PY) -m synthesis corpus build
+	$(PY) -m synthesis train --model rnn --arch 300F-200R-200R --threads 1 --epochs 40 --strip
+	$(PY) -m synthesis train --model encdec --threads 1 --epochs 40 --strip
+	$(PY) -m synthesis train --model encdec_attention --threads 1 --epochs 40 --strip
+	$(PY) -m synthesis evaluate --write-metrics models/metrics.json
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,0 +1,11 @@
+"""``python -m bench``: run every benchmark in turn (each prints its own medians and ratios)."""
+
+import runpy
+import sys
+
+BENCHMARKS = ("bench.bench_features", "bench.bench_models", "bench.bench_render")
+
+for name in BENCHMARKS:
+    print(f"\n=== {name} ===", flush=True)
+    sys.argv = [name]
+    runpy.run_module(name, run_name="__main__")
