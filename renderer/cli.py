@@ -11,36 +11,12 @@ from pathlib import Path
 def load_motion_file(path: Path):
     """A :class:`synthesis.motion.Motion` from .npz, .csv or .bvh through
     ``synthesis.io.load_motion``. Raises FileNotFoundError or ValueError naming the file."""
+    from synthesis.io import load_motion
+
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no such motion file: {path}")
-    try:
-        from synthesis.io import load_motion
-    except ImportError:
-        # synthesis.io is written in parallel with this package; until it lands, read the
-        # .npz layout it writes (arrays "motion" (T, 6) and "fps") directly.
-        return _load_npz(path)
     return load_motion(path)
-
-
-def _load_npz(path: Path):
-    import numpy as np
-
-    from synthesis.motion import Motion
-
-    if path.suffix != ".npz":
-        raise ValueError(f"{path}: only .npz motion files can be read without synthesis.io")
-    try:
-        with np.load(path) as archive:
-            if "motion" not in archive or "fps" not in archive:
-                raise ValueError(f"{path}: expected arrays 'motion' and 'fps', got {archive.files}")
-            data, fps = archive["motion"], float(archive["fps"])
-    except (OSError, EOFError) as error:  # zipfile.BadZipFile is an OSError subclass here
-        raise ValueError(f"{path}: not a readable .npz file ({error})") from error
-    try:
-        return Motion(data, fps)
-    except ValueError as error:
-        raise ValueError(f"{path}: {error}") from error
 
 
 def _render(args, parser) -> int:

@@ -77,11 +77,12 @@ class Utterance:
 
     @cached_property
     def motion(self) -> Motion:
+        from synthesis.io import read_npz
+
         try:
-            with np.load(self.motion_path) as data:
-                return Motion(data["motion"], float(data["fps"]))
-        except (OSError, KeyError, ValueError) as exc:
-            raise CorpusError(f"{self.motion_path}: cannot read motion: {exc}") from exc
+            return read_npz(self.motion_path)
+        except (OSError, ValueError) as exc:
+            raise CorpusError(f"cannot read the motion of utterance {self.id}: {exc}") from exc
 
     def to_record(self, root: Path) -> dict:
         record = {
@@ -275,10 +276,6 @@ class CorpusWriter:
         shutil.rmtree(self.tmp, ignore_errors=True)
 
 
-def save_motion_npz(path: Path, motion: Motion) -> None:
-    np.savez(path, motion=motion.data, fps=np.float64(motion.fps))
-
-
 # -- the procedural corpus ------------------------------------------------------------------------
 
 
@@ -286,6 +283,7 @@ def _procedural_utterance(args) -> dict:
     """Build utterance ``index`` (runs in a worker process); returns its record."""
     from synthesis import procedural, tts
     from synthesis.grammar import Grammar
+    from synthesis.io import write_npz
 
     index, seed, speaker, tmp_dir, with_audio = args
     rng = np.random.default_rng([seed, index])
@@ -307,7 +305,7 @@ def _procedural_utterance(args) -> dict:
     utterance_id = f"{speaker.id}-{index:05d}"
     tmp = Path(tmp_dir)
     motion_path = tmp / "motion" / f"{utterance_id}.npz"
-    save_motion_npz(motion_path, Motion(data, procedural.NATIVE_FPS))
+    write_npz(motion_path, Motion(data, procedural.NATIVE_FPS))
     audio_path = None
     if with_audio:
         audio_path = tmp / "audio" / f"{utterance_id}.wav"
@@ -403,6 +401,8 @@ def _map(function, jobs: Sequence, workers: int):
     import multiprocessing
 
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["numpy", "scipy.signal", "synthesis.procedural", "synthesis.tts"])
+    context.set_forkserver_preload(
+        ["numpy", "scipy.signal", "synthesis.procedural", "synthesis.tts"]
+    )
     with context.Pool(workers, maxtasksperchild=1) as pool:
         yield from pool.imap(function, jobs, chunksize=1)

@@ -16,7 +16,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from synthesis.corpus import Corpus, CorpusWriter, Utterance, save_motion_npz
+from synthesis.corpus import Corpus, CorpusWriter, Utterance
 
 MOTION_SUFFIXES = (".bvh", ".npz")
 TIMING_SUFFIXES = (".textgrid", ".tsv", ".csv", ".json")
@@ -89,7 +89,7 @@ def import_recordings(
     Returns the corpus (``None`` when nothing could be imported; then nothing is written) and
     the stems skipped with their reasons.
     """
-    from synthesis.io import load_motion
+    from synthesis.io import load_motion, write_npz
     from synthesis.timing import TimingError, read_timings
 
     source = Path(source)
@@ -137,7 +137,7 @@ def import_recordings(
                 ),
             )
             motion_path = writer.motion_path(utterance_id)
-            save_motion_npz(motion_path, motion)
+            write_npz(motion_path, motion)
             audio_path = None
             if "audio" in files:
                 audio_path = writer.audio_path(utterance_id)

@@ -177,15 +177,12 @@ def synthesize_text(
 
 
 def save_motion(path: str | Path, motion: Motion) -> Path:
-    """Write ``motion`` with ``synthesis.io.save_motion`` when present, else as .npz
-    (arrays ``motion`` (T, 6) float32 and ``fps``)."""
+    """Write ``motion`` with :func:`synthesis.io.save_motion` (format from the suffix), creating
+    the folder."""
+    from synthesis.io import save_motion as io_save_motion
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        from synthesis.io import save_motion as io_save_motion
-    except ImportError:
-        np.savez(path, motion=motion.data, fps=np.float32(motion.fps))
-        return path
     io_save_motion(path, motion)
     return path
 

@@ -10,9 +10,9 @@ from synthesis.corpus import (
     CorpusError,
     CorpusWriter,
     Utterance,
-    save_motion_npz,
     split_ids,
 )
+from synthesis.io import write_npz
 from synthesis.motion import Motion
 from synthesis.timing import Word
 
@@ -22,7 +22,7 @@ def write_corpus(path, n=20, force=False):
     for i in range(n):
         uid = f"u{i:03d}"
         motion_path = writer.motion_path(uid)
-        save_motion_npz(motion_path, Motion(np.full((100, 6), i, np.float32), 100))
+        write_npz(motion_path, Motion(np.full((100, 6), i, np.float32), 100))
         utterance = Utterance(
             uid,
             f"spk{i % 3}",
