@@ -51,7 +51,7 @@ class PreparedData:
 
     splits: dict[str, list[Example]]  # "train", "val", "test"
     norm_out: object  # synthesis.motion.NormStats over the 12 target features (train split)
-    train_variance: np.ndarray  # (12,) per-feature variance of the train targets, original units
+    train_variance: np.ndarray  # (12,) mean within-sequence variance of the train targets, original units
     mean_pose: np.ndarray  # (6,) mean absolute motion over the train split
     input_kind: str
     target: str
@@ -138,7 +138,7 @@ def prepare(
     or input kind, or when the train split is empty.
     """
     from synthesis.features import INPUT_KINDS
-    from synthesis.motion import NormStats, training_variance
+    from synthesis.motion import NormStats, within_sequence_variance
 
     if input_kind not in INPUT_KINDS:
         raise ValueError(f"unknown input kind {input_kind!r}; expected one of {INPUT_KINDS}")
@@ -176,7 +176,7 @@ def prepare(
     return PreparedData(
         splits=splits,
         norm_out=norm_out,
-        train_variance=np.asarray(training_variance(train_raw), dtype=np.float64),
+        train_variance=np.asarray(within_sequence_variance(train_raw), dtype=np.float64),
         mean_pose=np.concatenate([e.motion for e in splits["train"]]).mean(axis=0),
         input_kind=input_kind,
         target=target,

@@ -280,8 +280,9 @@ class LoadedModel:
 
     ``norm_out`` (a ``synthesis.motion.NormStats`` over the 12 target features) maps normalised
     outputs back to degrees and millimetres (or their per-frame differences when ``target`` is
-    "relative"); ``train_variance`` (12,) is the training set's per-feature variance in those
-    units, used by the variance rescaling of the study's section 4.8.
+    "relative"); ``train_variance`` (12,) is the training set's per-feature variance within an
+    utterance (``synthesis.motion.within_sequence_variance``) in those units, used by the
+    variance rescaling of the study's section 4.8.
     """
 
     kind: str  # one of MODEL_KINDS

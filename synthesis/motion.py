@@ -281,6 +281,22 @@ def training_variance(arrays: Sequence[np.ndarray]) -> np.ndarray:
     return _stack_frames(arrays).var(axis=0)
 
 
+def within_sequence_variance(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """(F,) float64: each feature's variance about its own mean within one sequence, averaged
+    over ``arrays`` weighted by their frames.
+
+    This is the target of the variance rescaling: a prediction's variance is measured over one
+    utterance, so it is matched with how much recorded motion varies within one utterance. The
+    pooled :func:`training_variance` would also count the differences between utterances' mean
+    poses (speakers' rest postures), and stretch every prediction by them.
+    """
+    arrays = [_check_frames("array", a).astype(np.float64) for a in arrays]
+    n_frames = sum(a.shape[0] for a in arrays)
+    if n_frames == 0:
+        raise ValueError("no frames to compute a variance from")
+    return sum(a.shape[0] * a.var(axis=0) for a in arrays if a.shape[0]) / n_frames
+
+
 def rescale_to_variance(
     pred: np.ndarray, target_var: np.ndarray, mean: np.ndarray | None = None
 ) -> np.ndarray:

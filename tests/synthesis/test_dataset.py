@@ -114,8 +114,10 @@ def test_targets_are_normalised_on_the_train_split_only(corpus, vectors):
     train = np.concatenate([e.targets for e in data.splits["train"]])
     np.testing.assert_allclose(train.mean(axis=0), 0, atol=1e-4)
     np.testing.assert_allclose(train.std(axis=0), 1, atol=1e-3)
-    raw = np.concatenate([e.targets_raw for e in data.splits["train"]])
-    np.testing.assert_allclose(data.train_variance, raw.var(axis=0), rtol=1e-4)
+    # The rescaling target: variance within each training sequence, frame-weighted.
+    raw = [e.targets_raw for e in data.splits["train"]]
+    within = sum(len(r) * r.var(axis=0) for r in raw) / sum(len(r) for r in raw)
+    np.testing.assert_allclose(data.train_variance, within, rtol=1e-4)
     test = np.concatenate([e.targets for e in data.splits["test"]])
     assert not np.allclose(test.mean(axis=0), 0, atol=1e-4)
 

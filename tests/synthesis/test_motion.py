@@ -356,3 +356,13 @@ def test_nyquist_power_fraction_reports_the_worst_feature():
 def test_resample_rejects_bad_arguments(fps_out, kwargs, message):
     with pytest.raises(ValueError, match=message):
         resample(sine_motion(2.0), fps_out, **kwargs)
+
+
+def test_within_sequence_variance_ignores_differences_between_sequence_means():
+    from synthesis.motion import training_variance, within_sequence_variance
+
+    t = np.linspace(0, 1, 100)[:, None]
+    a = np.sin(2 * np.pi * t) + 10.0  # the same shape about two different rest poses
+    b = np.sin(2 * np.pi * t) - 10.0
+    np.testing.assert_allclose(within_sequence_variance([a, b]), np.var(a, axis=0))
+    assert training_variance([a, b])[0] > 100 * within_sequence_variance([a, b])[0]
