@@ -4,9 +4,9 @@ Coordinates: y up, +z the direction the face looks (towards the camera), x to th
 (so the head's own left ear is at +x). The origin is the pivot the head rotates about: the top of
 the neck, roughly at the skull's joint with the spine, below and a little behind the ear canal.
 
-Parts are smooth ellipsoids that overlap (no boolean operations): cranium, face and jaw, chin,
-cheekbones, brow ridge, nose (bridge, tip, nostril wings), ears, fixed eyes (white, iris), brows,
-short hair, and a neck stump. The face has no lips and the eyes do not move, as in the study
+Parts are smooth ellipsoids that overlap (no boolean operations): cranium, face and jaw, brow
+ridge, nose (bridge, tip, nostril wings), ears, fixed eyes (white, iris), brows and short hair;
+below them an oval neck that widens into the start of the shoulders. The face has no lips and the eyes do not move, as in the study
 (section 5.1), so raters judge the motion of the head alone. Every part has its own flat colour;
 the nose is a touch ruddier than the rest of the skin so that tests can find it by colour.
 """
@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 SKIN_RGB = (0.84, 0.71, 0.62)
 NOSE_RGB = (0.84, 0.66, 0.58)
+NECK_RGB = (0.81, 0.68, 0.59)  # a shade darker: the neck sits in the jaw's shadow
 EYE_WHITE_RGB = (0.93, 0.92, 0.89)
 IRIS_RGB = (0.22, 0.16, 0.12)
 BROW_RGB = (0.33, 0.25, 0.20)
@@ -27,11 +28,20 @@ HAIR_RGB = (0.30, 0.23, 0.18)
 
 @dataclass(frozen=True)
 class HeadPart:
-    """One coloured piece of the head: a mesh in metres, an sRGB colour in [0, 1]."""
+    """One coloured piece of the head: a mesh in metres, an sRGB colour in [0, 1], and optionally
+    a (V, 3) sRGB colour per vertex that the renderer uses instead of ``rgb``."""
 
     name: str
     mesh: trimesh.Trimesh
     rgb: tuple[float, float, float]
+    vertex_rgb: np.ndarray | None = None
+
+    @property
+    def colors(self) -> np.ndarray:
+        """(V, 3) sRGB colours of the vertices."""
+        if self.vertex_rgb is not None:
+            return self.vertex_rgb
+        return np.tile(np.asarray(self.rgb, dtype=float), (len(self.mesh.vertices), 1))
 
 
 @dataclass(frozen=True)
@@ -96,37 +106,65 @@ def _hair_cap(subdivisions: int) -> trimesh.Trimesh:
 
 
 def _tapered_face(subdivisions: int) -> trimesh.Trimesh:
-    """Forehead, cheeks and jaw: an ellipsoid whose lower half narrows towards the chin and
-    whose bottom slopes back, giving a jawline without a seam."""
-    mesh = _ellipsoid((0.0, 0.030, 0.036), (0.067, 0.090, 0.066), subdivisions=subdivisions)
+    """Forehead, cheeks and jaw in one ellipsoid, reshaped below the cheekbones so that the
+    sides run nearly straight down to the angle of the jaw and then in a straight line to the
+    chin, with the underside sloping back towards the neck: a jawline without a seam."""
+    center_m, radii_m = np.array([0.0, 0.030, 0.036]), np.array([0.066, 0.090, 0.066])
+    mesh = _ellipsoid(center_m, radii_m, subdivisions=subdivisions)
     vertices = mesh.vertices.copy()
-    below_m = np.clip(0.045 - vertices[:, 1], 0.0, None)  # how far below the cheekbones
-    vertices[:, 0] *= 1.0 - 0.38 * np.clip(below_m / 0.105, 0.0, 1.0) ** 1.4
-    vertices[:, 2] -= 0.12 * below_m * np.clip(-vertices[:, 2] + 0.08, 0.0, None) / 0.08
+    y = vertices[:, 1]
+    # Half-width of the ellipsoid at each height, and the half-width the jaw should have there.
+    ellipse_m = radii_m[0] * np.sqrt(np.clip(1.0 - ((y - center_m[1]) / radii_m[1]) ** 2, 0, 1))
+    jaw_angle_y_m, chin_y_m = -0.004, -0.047
+    jaw_m = np.interp(y, [chin_y_m, jaw_angle_y_m, 0.018], [0.027, 0.057, ellipse_m.max()])
+    jaw_m = np.minimum(jaw_m, np.interp(y, [jaw_angle_y_m, 0.018], [0.057, 0.0655]))
+    below = y < 0.018
+    scale = np.ones_like(y)
+    scale[below] = np.clip(jaw_m[below] / np.maximum(ellipse_m[below], 1e-3), 0.55, 1.5)
+    vertices[:, 0] *= scale
+    below_m = np.clip(0.030 - y, 0.0, None)
+    vertices[:, 2] -= 0.25 * below_m * np.clip(-vertices[:, 2] + 0.09, 0.0, None) / 0.09
     return trimesh.Trimesh(vertices=vertices, faces=mesh.faces, process=False)
 
 
-def _tube(
-    *, radius_m: float, bottom_y_m: float, top_y_m: float, center_z_m: float, sections: int
-) -> trimesh.Trimesh:
-    """An open vertical tube (no caps, so smooth normals stay radial up to its rims)."""
+def _neck(*, sections: int) -> trimesh.Trimesh:
+    """An open tube (no caps, so smooth normals stay radial up to its rims) with an oval cross
+    section, nearly straight under the head and widening at the bottom of the frame into the
+    start of the shoulders (the trapezius). Its top is hidden inside the skull at every pose."""
+    # Height, half-width, half-depth and depth of the centre of the key sections, in metres.
+    y_m = np.array([0.030, -0.040, -0.085, -0.110, -0.135, -0.160, -0.200])
+    half_width_m = np.array([0.054, 0.059, 0.061, 0.065, 0.075, 0.095, 0.140])
+    half_depth_m = np.array([0.048, 0.052, 0.054, 0.056, 0.060, 0.066, 0.075])
+    center_z_m = np.array([-0.014, -0.014, -0.018, -0.022, -0.028, -0.034, -0.040])
+    rings_y_m = np.linspace(y_m[0], y_m[-1], 16)
     angles = np.linspace(0.0, 2.0 * np.pi, sections, endpoint=False)
-    ring = np.stack([radius_m * np.sin(angles), np.zeros(sections), radius_m * np.cos(angles)], 1)
-    ring[:, 2] += center_z_m
-    bottom = ring + (0.0, bottom_y_m, 0.0)
-    top = ring + (0.0, top_y_m, 0.0)
+    rings = []
+    for ring_y_m in rings_y_m:
+        # np.interp needs increasing x: the heights run downwards.
+        width, depth, center = (
+            np.interp(-ring_y_m, -y_m, v) for v in (half_width_m, half_depth_m, center_z_m)
+        )
+        ring = np.stack(
+            [width * np.sin(angles), np.full(sections, ring_y_m), center + depth * np.cos(angles)],
+            1,
+        )
+        rings.append(ring)
     i = np.arange(sections)
     j = (i + 1) % sections
-    # Counter-clockwise seen from outside: bottom i, bottom j, top j; bottom i, top j, top i.
-    faces = np.concatenate(
-        [np.stack([i, j, j + sections], 1), np.stack([i, j + sections, i + sections], 1)]
+    faces = []
+    for r in range(len(rings_y_m) - 1):
+        upper, lower = r * sections, (r + 1) * sections
+        # Counter-clockwise seen from outside: lower i, lower j, upper j; lower i, upper j, upper i.
+        faces.append(np.stack([lower + i, lower + j, upper + j], 1))
+        faces.append(np.stack([lower + i, upper + j, upper + i], 1))
+    return trimesh.Trimesh(
+        vertices=np.concatenate(rings), faces=np.concatenate(faces), process=False
     )
-    return trimesh.Trimesh(vertices=np.concatenate([bottom, top]), faces=faces, process=False)
 
 
 def build_head(detail: int = 3) -> HeadModel:
     """Build the head. ``detail`` is the icosphere subdivision level of the large parts (2 to 4);
-    3 gives about 13 000 faces, enough for smooth silhouettes at 480 px.
+    3 gives about 10 000 faces, enough for smooth silhouettes at 480 px.
 
     Raises ValueError for a ``detail`` outside 2..4.
     """
@@ -139,10 +177,6 @@ def build_head(detail: int = 3) -> HeadModel:
         [
             # Forehead to chin in one tapered ellipsoid, so the jaw has no seam.
             _tapered_face(big),
-            # Chin.
-            _ellipsoid((0.0, -0.036, 0.066), (0.026, 0.019, 0.020), subdivisions=small),
-            # Cheekbones, nearly flush with the face.
-            _pair(_ellipsoid((0.038, 0.042, 0.061), (0.026, 0.019, 0.022), subdivisions=small)),
             # Brow ridge over the eyes; the sockets are the hollow between it and the cheeks.
             _ellipsoid((0.0, 0.083, 0.082), (0.046, 0.013, 0.016), subdivisions=small),
         ]
@@ -194,7 +228,6 @@ def build_head(detail: int = 3) -> HeadModel:
             tilt_deg=(0, -8, 12),
         )
     )
-    neck = _tube(radius_m=0.055, bottom_y_m=-0.40, top_y_m=0.02, center_z_m=-0.012, sections=40)
 
     parts = (
         HeadPart("cranium", cranium, SKIN_RGB),
@@ -206,4 +239,10 @@ def build_head(detail: int = 3) -> HeadModel:
         HeadPart("brows", brows, BROW_RGB),
         HeadPart("hair", _hair_cap(big), HAIR_RGB),
     )
-    return HeadModel(head_parts=parts, neck=HeadPart("neck", neck, SKIN_RGB))
+    neck = _neck(sections=48)
+    # The jaw's shadow, baked in (the renderer casts none): darker just under the head. The neck
+    # does not turn, and the jaw stays above it, so a fixed gradient is close enough.
+    shade = np.interp(neck.vertices[:, 1], [-0.100, -0.055], [1.0, 0.85])[:, None]
+    return HeadModel(
+        head_parts=parts, neck=HeadPart("neck", neck, NECK_RGB, vertex_rgb=shade * NECK_RGB)
+    )

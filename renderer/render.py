@@ -200,27 +200,32 @@ def _light_pose(direction) -> np.ndarray:
 
 
 def _mesh(parts, roughness: float) -> "pyrender.Mesh":
-    """One pyrender mesh from coloured parts: smooth normals, per-vertex colours, opaque."""
-    primitives = []
+    """One pyrender mesh of a single primitive holding every part: smooth normals per part,
+    each part's colour on its vertices, opaque. One primitive rather than one per part because
+    pyrender binds the material and every light again for each primitive, a Python cost that
+    was a third of a frame with the head's eight parts."""
+    positions, normals, colors, indices = [], [], [], []
+    n_vertices = 0
     for part in parts:
-        colors = np.empty((len(part.mesh.vertices), 4), dtype=np.float32)
-        colors[:, :3], colors[:, 3] = part.rgb, 1.0
-        material = pyrender.MetallicRoughnessMaterial(
-            baseColorFactor=[1.0, 1.0, 1.0, 1.0],
-            metallicFactor=0.0,
-            roughnessFactor=float(roughness),
-            alphaMode="OPAQUE",
-        )
-        primitives.append(
-            pyrender.Primitive(
-                positions=part.mesh.vertices.astype(np.float32),
-                normals=part.mesh.vertex_normals.astype(np.float32),
-                color_0=colors,
-                indices=part.mesh.faces.astype(np.uint32),
-                material=material,
-            )
-        )
-    return pyrender.Mesh(primitives=primitives)
+        positions.append(part.mesh.vertices)
+        normals.append(part.mesh.vertex_normals)
+        colors.append(np.column_stack([part.colors, np.ones(len(part.mesh.vertices))]))
+        indices.append(part.mesh.faces + n_vertices)
+        n_vertices += len(part.mesh.vertices)
+    material = pyrender.MetallicRoughnessMaterial(
+        baseColorFactor=[1.0, 1.0, 1.0, 1.0],
+        metallicFactor=0.0,
+        roughnessFactor=float(roughness),
+        alphaMode="OPAQUE",
+    )
+    primitive = pyrender.Primitive(
+        positions=np.concatenate(positions).astype(np.float32),
+        normals=np.concatenate(normals).astype(np.float32),
+        color_0=np.concatenate(colors).astype(np.float32),
+        indices=np.concatenate(indices).astype(np.uint32),
+        material=material,
+    )
+    return pyrender.Mesh(primitives=[primitive])
 
 
 def build_scene(settings: RenderSettings, head: HeadModel):

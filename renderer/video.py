@@ -75,7 +75,7 @@ def ffmpeg_command(
         command += ["-pix_fmt", "yuv420p", "-movflags", "+faststart"]
     else:
         command += ["-c:v", "libvpx-vp9", "-deadline", "realtime", "-cpu-used", "8"]
-        command += ["-row-mt", "1", "-b:v", "0", "-crf", str(encode.crf_vp9)]
+        command += ["-row-mt", "1", "-lag-in-frames", "0", "-b:v", "0", "-crf", str(encode.crf_vp9)]
         command += ["-pix_fmt", "yuv420p"]
     if audio is not None:
         codec = "aac" if fmt == "mp4" else "libopus"

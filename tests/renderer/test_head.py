@@ -56,3 +56,12 @@ def test_normals_point_outwards(head):
             outward = piece.vertices - piece.vertices.mean(axis=0)
             agreement = np.einsum("ij,ij->i", piece.vertex_normals, outward)
             assert np.mean(agreement > 0) > 0.95, part.name
+
+
+def test_the_neck_is_most_of_the_skull_wide_and_widens_towards_the_shoulders(head):
+    neck = head.part("neck").mesh.vertices
+    skull_width_m = np.ptp(head.part("cranium").mesh.vertices[:, 0])
+    under_jaw = neck[np.abs(neck[:, 1] + 0.06) < 0.01]
+    at_frame_bottom = neck[np.abs(neck[:, 1] + 0.14) < 0.01]
+    assert 0.7 < np.ptp(under_jaw[:, 0]) / skull_width_m < 0.9
+    assert np.ptp(at_frame_bottom[:, 0]) > 1.1 * np.ptp(under_jaw[:, 0])
