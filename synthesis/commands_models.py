@@ -289,7 +289,7 @@ def register(subparsers) -> None:
     evaluate = subparsers.add_parser(
         "evaluate",
         help="objective metrics of every model on the test split",
-        description="A table of every model's metrics (with and without variance rescaling), the mean-pose baseline, the random-word control and a paired test of the RNN against it.",
+        description="A table of every model's metrics (with and without variance rescaling), the mean-pose baseline, the random-word control, and paired tests over test sequences of the RNN against the control and of each against the mean-pose baseline.",
     )
     evaluate.add_argument(
         "--models-dir",

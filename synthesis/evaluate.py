@@ -65,12 +65,12 @@ def evaluate_models(
 
     ``models`` maps row names to loaded models; a model named "rnn" also yields the
     "rnn_random_words" control (the same weights fed random words with the true timings, drawn
-    with ``random_words_seed``) and the paired test of the two over sequences (per-sequence
-    ACC, rescaled: paired t-test and Wilcoxon signed-rank, two-sided). A "mean_pose" row
-    predicts the training mean pose at every frame. Returns a JSON-safe dict with "rows" (one
-    per model and rescaling), "paired_test" (or None), "split", "n_sequences", "corpus".
+    with ``random_words_seed``). Paired tests over sequences (per-sequence ACC, rescaled: t-test
+    and Wilcoxon signed-rank, two-sided) compare the RNN with the control, and each of them with
+    the "mean_pose" baseline, which predicts the training mean pose at every frame. Returns a
+    JSON-safe dict with "rows" (one per model and rescaling), "paired_tests" (a list),
+    "paired_test" (the RNN against the control, or None), "split", "n_sequences", "corpus".
     """
-    from scipy import stats
 
     reference = prepare(
         corpus, vectors, input_kind="repeated", target="absolute", cache_dir=cache_dir
@@ -99,24 +99,13 @@ def evaluate_models(
                 )
                 if rescale:
                     per_sequence[row_name] = metrics.acc_per_sequence(motions, truths)
-    paired = None
-    if "rnn" in per_sequence and CONTROL in per_sequence:
-        a, b = per_sequence["rnn"], per_sequence[CONTROL]
-        t_test = stats.ttest_rel(a, b)
-        wilcoxon = stats.wilcoxon(a, b)
-        paired = {
-            "metric": "acc per sequence (rescaled)",
-            "a": "rnn",
-            "b": CONTROL,
-            "n": int(len(a)),
-            "mean_a": float(a.mean()),
-            "mean_b": float(b.mean()),
-            "mean_difference": float((a - b).mean()),
-            "t": float(t_test.statistic),
-            "p_ttest": float(t_test.pvalue),
-            "wilcoxon_w": float(wilcoxon.statistic),
-            "p_wilcoxon": float(wilcoxon.pvalue),
-        }
+    per_sequence[BASELINE] = metrics.acc_per_sequence(mean_pose, truths)
+    comparisons = [("rnn", CONTROL), ("rnn", BASELINE), (CONTROL, BASELINE)]
+    tests = [
+        paired_test(a, per_sequence[a], b, per_sequence[b])
+        for a, b in comparisons
+        if a in per_sequence and b in per_sequence
+    ]
     return {
         "split": split,
         "n_sequences": len(truths),
@@ -124,7 +113,38 @@ def evaluate_models(
         "procedural": bool(getattr(corpus, "procedural", False)),
         "random_words_seed": random_words_seed,
         "rows": rows,
-        "paired_test": paired,
+        "paired_test": tests[0] if tests and tests[0]["b"] == CONTROL else None,
+        "paired_tests": tests,
+    }
+
+
+def paired_test(name_a: str, a: np.ndarray, name_b: str, b: np.ndarray) -> dict:
+    """Paired t-test and Wilcoxon signed-rank test (two-sided) of per-sequence ACC ``a`` - ``b``.
+
+    Against the mean-pose baseline (ACC 0 for every sequence) this is a one-sample test of
+    whether a model's ACC is above zero.
+    """
+    from scipy import stats
+
+    t_test = stats.ttest_rel(a, b)
+    differences = a - b
+    if np.any(differences != 0):
+        wilcoxon = stats.wilcoxon(a, b)
+        w, p_w = float(wilcoxon.statistic), float(wilcoxon.pvalue)
+    else:
+        w, p_w = float("nan"), 1.0
+    return {
+        "metric": "acc per sequence (rescaled)",
+        "a": name_a,
+        "b": name_b,
+        "n": int(len(a)),
+        "mean_a": float(a.mean()),
+        "mean_b": float(b.mean()),
+        "mean_difference": float(differences.mean()),
+        "t": float(t_test.statistic),
+        "p_ttest": float(t_test.pvalue),
+        "wilcoxon_w": w,
+        "p_wilcoxon": p_w,
     }
 
 
@@ -157,8 +177,7 @@ def format_report(report: dict) -> str:
         f"{report['split']} split, {report['n_sequences']} sequences"
         + (" (procedural corpus)" if report.get("procedural") else "")
     )
-    paired = report.get("paired_test")
-    if paired:
+    for paired in report.get("paired_tests", []):
         lines.append(
             f"paired over sequences, {paired['metric']}: {paired['a']} {paired['mean_a']:.4f} vs "
             f"{paired['b']} {paired['mean_b']:.4f} (n={paired['n']}): "

@@ -12,9 +12,11 @@ rate of one of 13 speakers (word timings from eSpeak's word events), and gets 6-
   constant, 0.5 to 1.2 degrees), pulled back towards rest in pauses (stronger mean reversion in
   silence);
 * speech-related motion that depends on timing only (which the random-word control can learn
-  as well as the RNN): a speaking posture (the chin lifts by about 1.5 degrees while speaking
-  and settles in pauses), a 1-degree pitch pulse at each word onset, and band-limited (0.5 to
-  4 Hz) noise whose amplitude follows the speaking envelope;
+  as well as the RNN): a speaking posture (the chin lifts by about 2.5 degrees while speaking
+  and settles in pauses; head motion grows with speech activity, Busso et al. 2007), a
+  phrase-final lowering (the chin drops by about 2 degrees over the last word before a pause of
+  0.3 s or more, or the end; Hadar et al. 1983), a 1-degree pitch pulse at each word onset, and
+  band-limited (0.5 to 4 Hz) noise whose amplitude follows the speaking envelope;
 * gestures triggered by what is said, after McClave (2000), Heylen (2005) and Busso et al. (2007):
 
   ========================  ===================================================================
@@ -59,6 +61,7 @@ NATIVE_FPS = 100
 N_SPEAKERS = 13
 PIVOT_TO_CENTRE_MM = np.array([0.0, 110.0, 15.0])
 GENERATOR_VERSION = "procedural/1"
+PHRASE_PAUSE_S = 0.3  # a silence at least this long ends a phrase
 
 # Rotation columns in the motion array.
 RX, RZ, RY = 0, 1, 2
@@ -223,7 +226,10 @@ def generate_motion(
     for w in words:
         posture = np.maximum(posture, _smooth_box(t, w.start_s, w.end_s, ramp_s=0.3))
         rot[:, RX] += 1.0 * _pulse(t, w.start_s + rng.normal(0, 0.02), 0.1, 0.25)
-    rot[:, RX] -= 1.5 * amp * posture
+    rot[:, RX] -= 2.5 * amp * posture
+    for w, following in zip(words, [*words[1:], None], strict=True):
+        if following is None or following.start_s - w.end_s >= PHRASE_PAUSE_S:
+            rot[:, RX] += 2.0 * amp * _smooth_box(t, w.start_s, w.end_s, ramp_s=0.25)
 
     def fires() -> bool:
         return bool(rng.random() < speaker.trigger_probability)

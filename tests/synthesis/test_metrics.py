@@ -137,3 +137,16 @@ def test_the_report_formats_as_a_table(report):
     text = format_report(report)
     assert text.startswith("| model | rescaled | MSE")
     assert "rnn_random_words" in text and "Wilcoxon" in text
+
+
+@pytest.mark.slow
+def test_each_model_is_tested_against_the_mean_pose_baseline(report):
+    pairs = [(t["a"], t["b"]) for t in report["paired_tests"]]
+    assert pairs == [
+        ("rnn", "rnn_random_words"),
+        ("rnn", "mean_pose"),
+        ("rnn_random_words", "mean_pose"),
+    ]
+    against_baseline = report["paired_tests"][1]
+    assert against_baseline["mean_b"] == 0.0
+    assert against_baseline["mean_difference"] == pytest.approx(against_baseline["mean_a"])
