@@ -87,6 +87,8 @@ class Utterance:
     def to_record(self, root: Path) -> dict:
         record = {
             "id": self.id,
+            # The motion's content, so that the fingerprint changes when only the motion does.
+            "motion_sha256": motion_digest(self.motion),
             "speaker": self.speaker,
             "style": self.style,
             "transcript": self.transcript,
@@ -110,6 +112,7 @@ class Utterance:
                 "words",
                 "motion",
                 "audio",
+                "motion_sha256",
             }
             return cls(
                 id=str(record["id"]),
@@ -124,6 +127,14 @@ class Utterance:
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise CorpusError(f"{where}: malformed utterance record: {exc!r}") from exc
+
+
+def motion_digest(motion: Motion) -> str:
+    """A short SHA-256 of the motion's samples and frame rate (not of the file, whose zip
+    headers carry the time it was written)."""
+    digest = hashlib.sha256(motion.data.tobytes())
+    digest.update(repr(motion.fps).encode())
+    return digest.hexdigest()[:16]
 
 
 class Corpus:
@@ -184,8 +195,9 @@ class Corpus:
     def fingerprint(self) -> str:
         """A short hash of the utterance records and the split (changes when the data does).
 
-        Build times and dates in the manifest are left out, so rebuilding the same procedural
-        corpus from the same seed gives the same fingerprint.
+        Each record carries a digest of its motion samples, so a change to the motion alone
+        changes the fingerprint too. Build times and dates in the manifest are left out, so
+        rebuilding the same procedural corpus from the same seed gives the same fingerprint.
         """
         digest = hashlib.sha256()
         digest.update((self.root / "utterances.jsonl").read_bytes())

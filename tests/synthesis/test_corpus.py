@@ -101,3 +101,16 @@ def test_an_unknown_split_name_is_an_error(tmp_path):
     corpus = write_corpus(tmp_path / "c", n=3)
     with pytest.raises(ValueError, match="unknown split 'dev'"):
         corpus.split("dev")
+
+
+def test_the_fingerprint_changes_when_only_the_motion_changes(tmp_path):
+    a = write_corpus(tmp_path / "a", n=3)
+    writer = CorpusWriter(tmp_path / "b")
+    for u in a.utterances:
+        path = writer.motion_path(u.id)
+        write_npz(path, Motion(u.motion.data + 1.0, u.motion.fps))
+        changed = Utterance(u.id, u.speaker, u.style, u.transcript, u.words, u.duration_s, path)
+        writer.add(changed.to_record(writer.tmp))
+    b = writer.commit(dict(a.manifest), split_seed=3)
+    assert [u.words for u in b.utterances] == [u.words for u in a.utterances]
+    assert b.fingerprint() != a.fingerprint()
