@@ -4,6 +4,7 @@ from evaluation import views
 
 app_name = "evaluation"
 urlpatterns = [
+    path("", views.home, name="home"),
     path("s/<str:code>/", views.entry, name="entry"),
     path("p/<str:code>/", views.participant_home, name="participant"),
     path("p/<str:code>/start/", views.start, name="start"),

@@ -33,6 +33,12 @@ MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
 EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
 
 
+@require_safe
+def home(request):
+    """``/``: what this server is; participants come in through the link they were given."""
+    return render(request, "evaluation/home.html")
+
+
 @require_http_methods(["GET", "POST"])
 def entry(request, code):
     """``/s/<experiment code>/``: the consent page; agreeing enrols a participant."""

@@ -38,15 +38,15 @@ def run(*args: str) -> None:
 
 
 def ensure_corpus() -> None:
-    from synthesis.cli import print_summary
+    from synthesis.cli import print_summary, progress_bar
     from synthesis.corpus import Corpus, build_procedural
 
     if (CORPUS / "manifest.json").exists():
         say(f"corpus: reusing {CORPUS.relative_to(ROOT)}")
         return
-    say("corpus: building the procedural corpus (about 2 minutes on two cores)")
+    say("corpus: building the procedural corpus (about 1.5 minutes on two cores)")
     started = time.monotonic()
-    build_procedural(CORPUS, progress=None)
+    build_procedural(CORPUS, progress=progress_bar(2350, "procedural corpus"))
     say(f"corpus: built in {time.monotonic() - started:.0f} s")
     print_summary(Corpus.open(CORPUS).summary())
 
@@ -114,7 +114,14 @@ def wait_until_up(url: str, timeout_s: float = 30.0) -> None:
     raise SystemExit(f"error: the server did not answer on {url} within {timeout_s:.0f} s")
 
 
+def _stop(signum, frame):
+    raise KeyboardInterrupt
+
+
 def serve(link: str) -> int:
+    # Ctrl-C (SIGINT) and SIGTERM both stop the server and the worker.
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
     worker = subprocess.Popen([sys.executable, "manage.py", "db_worker"], cwd=ROOT)
     # --insecure: serve the survey's CSS and JS with DEBUG off (a local demo, not a deployment).
     server = subprocess.Popen(

@@ -12,7 +12,8 @@ from pathlib import Path
 from synthesis import FPS
 
 
-def _progress_bar(total: int, desc: str):
+def progress_bar(total: int, desc: str):
+    """A ``progress(done, total)`` callback drawing a tqdm bar on stderr."""
     from tqdm import tqdm
 
     bar = tqdm(total=total, desc=desc, unit="utt", file=sys.stderr, dynamic_ncols=True)
@@ -36,7 +37,7 @@ def cmd_corpus_build(args) -> int:
             workers=args.workers,
             audio=not args.no_audio,
             force=args.force,
-            progress=None if args.quiet else _progress_bar(args.n, "building procedural corpus"),
+            progress=None if args.quiet else progress_bar(args.n, "building procedural corpus"),
         )
     except CorpusError as exc:
         print(f"error: {exc}", file=sys.stderr)
