@@ -12,6 +12,22 @@ from pathlib import Path
 from synthesis import FPS
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: an integer of at least 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a number above 0."""
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
 def progress_bar(total: int, desc: str):
     """A ``progress(done, total)`` callback drawing a tqdm bar on stderr."""
     from tqdm import tqdm
@@ -186,7 +202,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, default=DEFAULT_DIR, help=f"corpus directory (default {DEFAULT_DIR})"
     )
     build.add_argument(
-        "--n", type=int, default=2350, help="number of utterances (default 2350, as in the study)"
+        "--n",
+        type=positive_int,
+        default=2350,
+        help="number of utterances (default 2350, as in the study)",
     )
     build.add_argument(
         "--seed",
@@ -194,7 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="seed for sentences, speakers, motion and split (default 0)",
     )
-    build.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    build.add_argument(
+        "--workers", type=positive_int, default=2, help="worker processes (default 2)"
+    )
     build.add_argument(
         "--no-audio",
         action="store_true",
@@ -262,7 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="glove-6b-50d",
         help="embedding name or GloVe text file (default glove-6b-50d)",
     )
-    feats.add_argument("--fps", type=float, default=FPS, help=f"frame rate (default {FPS})")
+    feats.add_argument(
+        "--fps", type=positive_float, default=FPS, help=f"frame rate (default {FPS})"
+    )
     feats.add_argument(
         "--random-words",
         type=int,
@@ -278,12 +301,5 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cli(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "n", 1) is not None and getattr(args, "n", 1) < 1:
-        parser.error("--n must be at least 1")
-    if getattr(args, "workers", 1) < 1:
-        parser.error("--workers must be at least 1")
-    if getattr(args, "fps", 25) <= 0:
-        parser.error("--fps must be positive")
+    args = build_parser().parse_args(argv)
     return args.func(args)

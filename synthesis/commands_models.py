@@ -9,6 +9,8 @@ import json
 import sys
 from pathlib import Path
 
+from synthesis.cli import positive_int
+
 DEFAULT_CORPUS = "var/corpus"
 DEFAULT_MODELS_DIR = "models"
 DEFAULT_CACHE = "var/cache/dataset"
@@ -162,13 +164,6 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
 def _arch(text: str) -> str:
     from synthesis.models import parse_arch
 
@@ -204,7 +199,7 @@ def _training_flags(parser) -> None:
     )
     parser.add_argument(
         "--hidden",
-        type=_positive_int,
+        type=positive_int,
         default=300,
         help="encoder-decoder LSTM cells (default %(default)s)",
     )
@@ -234,7 +229,7 @@ def _training_flags(parser) -> None:
     )
     parser.add_argument(
         "--batch-size",
-        type=_positive_int,
+        type=positive_int,
         default=32,
         help="sequences per batch (default %(default)s)",
     )
@@ -242,16 +237,16 @@ def _training_flags(parser) -> None:
         "--lr", type=float, default=1e-3, help="Adam learning rate (default %(default)s)"
     )
     parser.add_argument(
-        "--epochs", type=_positive_int, default=200, help="maximum epochs (default %(default)s)"
+        "--epochs", type=positive_int, default=200, help="maximum epochs (default %(default)s)"
     )
     parser.add_argument(
         "--patience",
-        type=_positive_int,
+        type=positive_int,
         default=10,
         help="early-stopping patience in epochs (default %(default)s)",
     )
     parser.add_argument(
-        "--threads", type=_positive_int, default=2, help="torch CPU threads (default %(default)s)"
+        "--threads", type=positive_int, default=2, help="torch CPU threads (default %(default)s)"
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -355,7 +350,7 @@ def register(subparsers) -> None:
     )
     synthesize.add_argument(
         "--rate",
-        type=_positive_int,
+        type=positive_int,
         default=175,
         help="speaking rate, words per minute (default %(default)s)",
     )
