@@ -51,7 +51,9 @@ class PreparedData:
 
     splits: dict[str, list[Example]]  # "train", "val", "test"
     norm_out: object  # synthesis.motion.NormStats over the 12 target features (train split)
-    train_variance: np.ndarray  # (12,) mean within-sequence variance of the train targets, original units
+    train_variance: (
+        np.ndarray
+    )  # (12,) mean within-sequence variance of the train targets, original units
     mean_pose: np.ndarray  # (6,) mean absolute motion over the train split
     input_kind: str
     target: str

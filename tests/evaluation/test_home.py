@@ -1,6 +1,7 @@
 """The front page at ``/``."""
 
 import pytest
+
 from django.urls import reverse
 
 
