@@ -13,10 +13,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from PIL import Image
 
 from renderer.render import RENDER_LOCK, HeadRenderer, RenderSettings
 from renderer.video import FORMATS, encode_video
+
+POSTERS = ("first", "rest")
 
 
 @dataclass(frozen=True)
@@ -45,17 +48,22 @@ def render_clip(
     formats=FORMATS,
     settings: RenderSettings | None = None,
     progress: Callable[[int, int], None] | None = None,
+    poster: str = "first",
 ) -> RenderedClip:
     """Render ``motion`` (a :class:`synthesis.motion.Motion`: (T, 6) rows at ``motion.fps``) to
     ``out_dir/<stem>.mp4``, ``<stem>.webm`` (those in ``formats``) and the poster
     ``<stem>.png`` (the first frame), with ``audio`` (a WAV or anything ffmpeg reads) muxed in,
     padded with silence or cut to the motion's length.
 
-    ``progress(frames_done, n_frames)`` is called after each frame. Existing files of the same
+    ``poster`` is "first" (the clip's first frame) or "rest" (the head at the rest pose, the same
+    picture for every clip: what a blind experiment wants, so that no poster hints at its
+    condition). ``progress(frames_done, n_frames)`` is called after each frame. Existing files of the same
     names are replaced. Raises ValueError for an empty motion, unknown formats or a stem that is
     not a plain file name; FileNotFoundError for a missing audio file; RuntimeError with
     ffmpeg's message when encoding fails.
     """
+    if poster not in POSTERS:
+        raise ValueError(f"poster must be one of {POSTERS}, got {poster!r}")
     formats = tuple(formats)
     unknown = [f for f in formats if f not in FORMATS]
     if unknown or not formats or len(set(formats)) != len(formats):
@@ -78,13 +86,16 @@ def render_clip(
     n_frames = motion.n_frames
 
     def on_frame(index, frame):
-        if index == 0:
+        if index == 0 and poster == "first":
             Image.fromarray(frame).save(temporary["png"], format="PNG")
         if progress is not None:
             progress(index + 1, n_frames)
 
     try:
         with RENDER_LOCK, HeadRenderer(settings) as renderer:
+            if poster == "rest":
+                rest = renderer.render(np.zeros(3))
+                Image.fromarray(rest).save(temporary["png"], format="PNG")
             encode_video(
                 renderer.frames(motion),
                 {fmt: temporary[fmt] for fmt in formats},

@@ -32,7 +32,7 @@ CONDITIONS = (
 N_PHRASES = 9
 MIN_S, MAX_S = 5.0, 9.0
 PHRASE_SEED = 2017
-STAMP_VERSION = 1
+STAMP_VERSION = 2  # 2: rest-pose posters
 
 INSTRUCTIONS = (
     "You will see short videos of a talking head, several for each phrase, and hear the phrase "
@@ -95,7 +95,10 @@ def _render(job) -> str:
     from renderer.clip import render_clip
     from synthesis.io import load_motion
 
-    render_clip(load_motion(motion_path), Path(out_dir), audio=Path(audio_path), stem=stem)
+    # The same rest-pose poster for every clip: a first frame would show each condition's pose.
+    render_clip(
+        load_motion(motion_path), Path(out_dir), audio=Path(audio_path), stem=stem, poster="rest"
+    )
     return stem
 
 

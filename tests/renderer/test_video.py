@@ -73,6 +73,7 @@ def test_a_failed_encode_leaves_no_files(tmp_path):
         ({"formats": ()}, ValueError, "formats"),
         ({"stem": "../escape"}, ValueError, "stem"),
         ({"audio": "missing.wav"}, FileNotFoundError, "missing.wav"),
+        ({"poster": "middle"}, ValueError, "poster"),
     ],
 )
 def test_render_clip_rejects_bad_arguments(tmp_path, kwargs, error, match):
@@ -91,3 +92,18 @@ def test_probe_names_a_file_without_video(tmp_path):
     bogus.write_bytes(b"\x00" * 100)
     with pytest.raises(ValueError, match="bogus.mp4"):
         probe_video(bogus)
+
+
+def test_rest_posters_are_the_same_for_every_motion_and_first_frame_posters_are_not(tmp_path):
+    from PIL import Image
+
+    still = Motion(np.zeros((3, 6), np.float32), 25)
+    turned = Motion(np.tile(np.float32([10, 5, 20, 0, 0, 0]), (3, 1)), 25)
+    kw = dict(formats=("mp4",), settings=SMALL)
+
+    def poster(motion, kind, stem):
+        clip = render_clip(motion, tmp_path, stem=stem, poster=kind, **kw)
+        return np.asarray(Image.open(clip.poster))
+
+    np.testing.assert_array_equal(poster(still, "rest", "a"), poster(turned, "rest", "b"))
+    assert not np.array_equal(poster(still, "first", "c"), poster(turned, "first", "d"))
