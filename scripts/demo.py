@@ -69,8 +69,12 @@ def ensure_models() -> None:
     say("models: using the committed checkpoints in models/")
 
 
-def ensure_django(manifest: Path) -> str:
-    """Migrate, create the admin and the experiment; returns the participant link path."""
+def ensure_django(manifest: Path, stimuli_rebuilt: bool) -> str:
+    """Migrate, create the admin and the experiment; returns the participant link path.
+
+    When the stimuli were rebuilt, the experiment is replaced by the new ones, unless it already
+    has responses (then it is kept, with a warning: responses are never thrown away).
+    """
     os.environ.setdefault("DJANGO_SETTINGS_MODULE", "config.settings")
     run("manage.py", "migrate", "--no-input", "-v", "0")
     import django
@@ -93,9 +97,15 @@ def ensure_django(manifest: Path) -> str:
         admin.save()
     say(f"admin: http://{ADDRESS}/admin/  user admin  password {password}")
 
-    if not Experiment.objects.filter(slug=SLUG).exists():
+    existing = Experiment.objects.filter(slug=SLUG).first()
+    if existing is None:
         say("experiment: importing the study's experiment")
         run("manage.py", "import_experiment", str(manifest), "--open")
+    elif stimuli_rebuilt and not existing.has_responses():
+        say("experiment: replacing it with the rebuilt stimuli (it has no responses yet)")
+        run("manage.py", "import_experiment", str(manifest), "--open", "--replace")
+    elif stimuli_rebuilt:
+        say("warning: the stimuli were rebuilt but the experiment has responses; keeping it")
     experiment = Experiment.objects.get(slug=SLUG)
     if experiment.status != Experiment.Status.OPEN:
         experiment.status = Experiment.Status.OPEN
@@ -157,8 +167,8 @@ def main() -> int:
     ensure_models()
     from scripts.study_stimuli import build
 
-    manifest = build(CORPUS, MODELS, STIMULI, log=say)
-    link = ensure_django(manifest)
+    manifest, rebuilt = build(CORPUS, MODELS, STIMULI, log=say)
+    link = ensure_django(manifest, rebuilt)
     say(f"ready in {time.monotonic() - started:.0f} s")
     return serve(link)
 

@@ -102,8 +102,13 @@ def _render(job) -> str:
     return stem
 
 
-def build(corpus_dir: Path, models_dir: Path, out: Path, workers: int = 2, log=print) -> Path:
-    """Make (or reuse) the stimuli and their manifest under ``out``; returns the manifest path."""
+def build(
+    corpus_dir: Path, models_dir: Path, out: Path, workers: int = 2, log=print
+) -> tuple[Path, bool]:
+    """Make (or reuse) the stimuli and their manifest under ``out``.
+
+    Returns the manifest's path and whether anything was (re)built.
+    """
     from synthesis.corpus import Corpus
     from synthesis.embeddings import load_default
     from synthesis.io import save_motion
@@ -126,7 +131,7 @@ def build(corpus_dir: Path, models_dir: Path, out: Path, workers: int = 2, log=p
         and json.loads(stamp_path.read_text()) == stamp
     ):
         log(f"stimuli: reusing {out} ({len(phrases)} phrases x {len(CONDITIONS)} conditions)")
-        return manifest_path
+        return manifest_path, False
 
     log(
         f"stimuli: synthesising and rendering {len(phrases)} phrases x {len(CONDITIONS)} conditions into {out}"
@@ -179,7 +184,7 @@ def build(corpus_dir: Path, models_dir: Path, out: Path, workers: int = 2, log=p
     }
     manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
     stamp_path.write_text(json.dumps(stamp, indent=2) + "\n")
-    return manifest_path
+    return manifest_path, True
 
 
 def main(argv=None) -> int:
@@ -203,7 +208,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.workers < 1:
         parser.error("--workers must be at least 1")
-    print(build(args.corpus, args.models, args.out, args.workers))
+    print(build(args.corpus, args.models, args.out, args.workers)[0])
     return 0
 
 
