@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from synthesis import FPS
+from synthesis.features import INPUT_KINDS
 
 
 def positive_int(text: str) -> int:
@@ -273,13 +274,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--corpus", type=Path, default=DEFAULT_DIR, help=f"corpus directory (default {DEFAULT_DIR})"
     )
     feats.add_argument(
+        "--input",
         "--kind",
-        choices=("repeated", "interpolated"),
+        dest="kind",
+        choices=INPUT_KINDS,
         default="interpolated",
         help="input variant (default interpolated, as the study's final models)",
     )
     feats.add_argument(
+        "--embedding",
         "--embeddings",
+        dest="embeddings",
         default="glove-6b-50d",
         help="embedding name or GloVe text file (default glove-6b-50d)",
     )

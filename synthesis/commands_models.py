@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from synthesis.cli import positive_int
+from synthesis.features import INPUT_KINDS
 
 DEFAULT_CORPUS = "var/corpus"
 DEFAULT_MODELS_DIR = "models"
@@ -211,7 +212,7 @@ def _training_flags(parser) -> None:
     )
     parser.add_argument(
         "--input",
-        choices=("repeated", "interpolated"),
+        choices=INPUT_KINDS,
         default="interpolated",
         help="per-frame input embeddings (default %(default)s)",
     )
