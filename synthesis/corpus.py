@@ -317,7 +317,8 @@ def _procedural_utterance(args) -> dict:
     utterance_id = f"{speaker.id}-{index:05d}"
     tmp = Path(tmp_dir)
     motion_path = tmp / "motion" / f"{utterance_id}.npz"
-    write_npz(motion_path, Motion(data, procedural.NATIVE_FPS))
+    motion = Motion(data, procedural.NATIVE_FPS)
+    write_npz(motion_path, motion)
     audio_path = None
     if with_audio:
         audio_path = tmp / "audio" / f"{utterance_id}.wav"
@@ -336,6 +337,7 @@ def _procedural_utterance(args) -> dict:
             "is_question": sentence.is_question,
         },
     )
+    utterance.motion = motion  # in memory already: to_record need not read the file back
     return utterance.to_record(tmp)
 
 

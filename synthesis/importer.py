@@ -98,6 +98,7 @@ def import_recordings(
     speakers = _read_speakers(source)
     groups = _group_by_stem(source)
     skipped: list[Skipped] = []
+    native_fps: set[float] = set()
     writer = CorpusWriter(out_dir, force=force)
     try:
         for (folder, stem), files in groups.items():
@@ -157,7 +158,9 @@ def import_recordings(
                     }
                 },
             )
+            utterance.motion = motion  # in memory already: to_record need not read it back
             writer.add(utterance.to_record(writer.tmp))
+            native_fps.add(motion.fps)
         if not writer.records:
             writer.abort()
             return None, skipped
@@ -165,18 +168,10 @@ def import_recordings(
             "name": source.name,
             "procedural": False,
             "notice": f"Imported from {source} (recordings).",
-            "native_fps": sorted({r_fps for r_fps in _fps_of(writer)}),
+            "native_fps": sorted(native_fps),
             "import": {"joint": joint, "tier": tier, "skipped": [s.__dict__ for s in skipped]},
         }
         return writer.commit(manifest, split_seed=seed), skipped
     except BaseException:
         writer.abort()
         raise
-
-
-def _fps_of(writer: CorpusWriter):
-    import numpy as np
-
-    for record in writer.records:
-        with np.load(writer.tmp / record["motion"]) as data:
-            yield float(data["fps"])
