@@ -10,12 +10,17 @@ The result is a folder with the clips and a ``manifest.json`` (:mod:`stimuli.man
 from (corpus and checkpoint fingerprints, phrase keys); when it matches, nothing is rebuilt.
 
     python -m stimuli study --corpus var/corpus --models models --out var/demo/stimuli
+
+:func:`definition` gives the same experiment as plain data (conditions, roles, the model of each,
+phrases with their audio, timings and recorded motion) for the survey app, which makes the clips
+as background tasks (``evaluation.clip_jobs``); ``make demo`` goes that way.
 """
 
 import dataclasses
 import hashlib
 import json
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -48,6 +53,34 @@ INSTRUCTIONS = (
     "to the end, then rate how natural its head motion looks on the scale below. The clips of a "
     "phrase are shown in a random order, and their labels tell you nothing about them."
 )
+
+
+@dataclass(frozen=True)
+class StudyPhrase:
+    """A phrase of the study: a test utterance of the corpus."""
+
+    key: str  # the utterance id
+    text: str  # its transcript
+    timings: list  # [[word, start_s, end_s], ...]
+    audio: Path  # its WAV
+    motion: Path  # its recorded motion at 25 fps (an NPZ written by definition())
+    random_words_seed: int  # the random-word control's words for this phrase
+
+
+@dataclass(frozen=True)
+class StudyDefinition:
+    """The study's experiment as plain data: what the survey app needs to make it."""
+
+    slug: str
+    title: str
+    instructions: str
+    scale: str  # a key of stimuli.scales.SCALES
+    slider_start: int
+    conditions: tuple  # (name, role, model name or None for the recording, checkpoint file name)
+    phrases: list[StudyPhrase]
+    stamp: dict  # what the clips are made from; equal stamps make equal clips
+    source: str  # where the phrases came from, for people (says PROCEDURAL when it is)
+    render: dict = field(default_factory=dict)  # RenderSettings fields that differ from defaults
 
 
 class StimuliError(ValueError):
@@ -246,3 +279,71 @@ def build(
     write_manifest(manifest_path, spec)
     stamp_path.write_text(json.dumps(stamp, indent=2) + "\n")
     return manifest_path, True
+
+
+def definition(
+    corpus_dir: Path,
+    models_dir: Path,
+    out: Path,
+    *,
+    n_phrases: int = N_PHRASES,
+    min_s: float = MIN_S,
+    max_s: float = MAX_S,
+    render: "RenderSettings | None" = None,
+) -> StudyDefinition:
+    """The study's experiment: its conditions with their models, and ``n_phrases`` test phrases
+    of ``min_s`` to ``max_s`` seconds whose recorded motion (at 25 fps) is written under ``out``.
+
+    Raises StimuliError when the corpus has too few such phrases, CorpusError for a folder that
+    is no corpus, FileNotFoundError for a missing checkpoint.
+    """
+    from renderer.render import RenderSettings
+    from synthesis import FPS
+    from synthesis.corpus.store import Corpus
+    from synthesis.learning.synthesize import checkpoint_for
+    from synthesis.motion.files import save_motion
+    from synthesis.motion.maths import resample
+
+    out = Path(out)
+    render = render or RenderSettings()
+    corpus = Corpus.open(corpus_dir)
+    utterances = choose_phrases(corpus, n_phrases, min_s=min_s, max_s=max_s)
+    checkpoints = {m: checkpoint_for(m, models_dir)[0] for _, _, m in CONDITIONS if m}
+    stamp = {
+        "version": STAMP_VERSION + 1,  # 3: made by the app's tasks
+        "corpus": corpus.fingerprint(),
+        "models": {m: file_digest(path) for m, path in sorted(checkpoints.items())},
+        "phrases": [u.id for u in utterances],
+    }
+    if changed := _changed_settings(render):
+        stamp["render"] = changed
+    phrases = []
+    for index, utterance in enumerate(utterances):
+        motion_path = out / "motion" / f"{utterance.id}.npz"
+        save_motion(motion_path, resample(utterance.motion, FPS))
+        phrases.append(
+            StudyPhrase(
+                key=utterance.id,
+                text=utterance.transcript,
+                timings=[[w.word, w.start_s, w.end_s] for w in utterance.words],
+                audio=utterance.audio_path.resolve(),
+                motion=motion_path,
+                random_words_seed=PHRASE_SEED + index,
+            )
+        )
+    notice = " (PROCEDURAL DATA, not recordings of people)" if corpus.procedural else ""
+    return StudyDefinition(
+        slug=STUDY_SLUG,
+        title=STUDY_TITLE,
+        instructions=INSTRUCTIONS,
+        scale="study",
+        slider_start=50,
+        conditions=tuple(
+            (name, role, model, checkpoints[model].name if model else "")
+            for name, role, model in CONDITIONS
+        ),
+        phrases=phrases,
+        stamp=stamp,
+        source=f"{corpus.root}{notice}",
+        render=changed,
+    )

@@ -1,0 +1,503 @@
+"""Clips made inside the app: jobs per phrase and condition, run by tasks, published whole.
+
+How a clip gets from a submission to a participant's page:
+
+1. ``add_text_phrases`` (eSpeak NG makes each phrase's audio and timings) or
+   ``add_motion_clip`` (an uploaded BVH, CSV or NPZ file with the phrase's WAV) creates a
+   :class:`ClipJob` per clip, and ``enqueue`` hands it to the task queue (``evaluation.tasks``),
+   after the submission's transaction commits.
+2. ``run_job`` (in a worker) renders the clip into a temporary folder with
+   :func:`stimuli.pipeline.make_clip`, copies the finished files into storage under ``jobs/``
+   (never served: the survey serves a clip only through a Stimulus row) and marks the job
+   rendered.
+3. ``publish_phrase`` runs when every clip of the phrase is rendered: it pads the phrase's clips
+   to one byte size per kind (:func:`evaluation.importing.equalised_copies`, so that no size
+   names a condition), saves the padded copies under random names and creates the Stimulus rows
+   in one transaction. Until then nothing of the phrase's new clips is served.
+
+A killed worker leaves a job "running" with an old heartbeat and at worst unreferenced files in
+storage, never a Stimulus row with a partial file; ``retry`` runs it again. Every run carries the
+job's ``attempt``; a run of an older attempt does nothing, and running a job twice (a queue that
+delivers a task twice) publishes it once.
+"""
+
+import shutil
+import tempfile
+from pathlib import Path
+
+from django.core.files import File
+from django.core.files.storage import default_storage
+from django.db import transaction
+from django.utils import timezone
+
+from evaluation import importing, ordering
+from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, Stimulus
+from stimuli import pipeline
+from stimuli.manifest import ManifestError, ManifestSpec, PhraseSpec, StimulusSpec
+from synthesis import paths
+
+KINDS = (("mp4", ".mp4"), ("webm", ".webm"), ("poster", ".png"))
+PROGRESS_EVERY = 10  # frames between progress writes
+
+
+class JobError(ValueError):
+    """A submission or a job cannot go on; the message says what and where."""
+
+
+# Submissions -----------------------------------------------------------------------------------
+
+
+def motion_sources(experiment: Experiment) -> dict[int, ConditionMotion]:
+    """``{condition id: ConditionMotion}`` for the conditions that say what makes their motion."""
+    rows = ConditionMotion.objects.filter(condition__experiment=experiment)
+    return {row.condition_id: row for row in rows}
+
+
+def model_conditions(experiment: Experiment) -> list[Condition]:
+    """The experiment's conditions whose motion a model makes (text phrases get a job each)."""
+    sources = motion_sources(experiment)
+    return [
+        c for c in experiment.conditions.all() if c.pk in sources and not sources[c.pk].is_recording
+    ]
+
+
+def _save(source: Path, name: str) -> str:
+    with open(source, "rb") as handle:
+        return default_storage.save(name, File(handle))
+
+
+def _new_key(experiment: Experiment, taken: set[str]) -> str:
+    n = experiment.phrases.count() + 1
+    while f"phrase-{n:03d}" in taken:
+        n += 1
+    taken.add(f"phrase-{n:03d}")
+    return f"phrase-{n:03d}"
+
+
+@transaction.atomic
+def add_text_phrases(
+    experiment: Experiment, texts: list[str], *, render: dict | None = None
+) -> list[ClipJob]:
+    """A phrase per text, spoken by eSpeak NG, and a job for each model condition's clip.
+
+    Raises JobError (nothing stored) when the experiment has no model condition, or listing every
+    text that cannot be spoken.
+    """
+    conditions = model_conditions(experiment)
+    if not conditions:
+        raise JobError(
+            "no condition of this experiment has a model to make its motion; "
+            "choose one for a condition first"
+        )
+    texts = [t.strip() for t in texts if t.strip()]
+    if not texts:
+        raise JobError("no phrases given: write one phrase per line")
+    taken = set(experiment.phrases.values_list("key", flat=True))
+    saved, jobs, problems = [], [], []
+    with tempfile.TemporaryDirectory(prefix="speak-") as folder:
+        spoken = []
+        for line, text in enumerate(texts, start=1):
+            try:
+                spoken.append(pipeline.speak_phrase(text, Path(folder, f"{line}.wav")))
+            except pipeline.ClipError as error:
+                problems.append(f"line {line}: {error}")
+        if problems:
+            raise JobError("; ".join(problems))
+        try:
+            for phrase_spoken in spoken:
+                phrase = Phrase.objects.create(
+                    experiment=experiment,
+                    key=_new_key(experiment, taken),
+                    text=phrase_spoken.text,
+                    timings=phrase_spoken.timings,
+                )
+                phrase.audio.name = _save(phrase_spoken.audio, f"audio/{ordering.new_token()}.wav")
+                saved.append(phrase.audio.name)
+                phrase.save(update_fields=["audio"])
+                for condition in conditions:
+                    jobs.append(_job(phrase, condition, ClipJob.Source.TEXT, render))
+        except BaseException:
+            for name in saved:
+                default_storage.delete(name)
+            raise
+    return jobs
+
+
+def _job(phrase: Phrase, condition: Condition, source: str, render: dict | None, **fields):
+    """The phrase's job for ``condition``, created or reset (its old staged files go)."""
+    job, _ = ClipJob.objects.get_or_create(
+        phrase=phrase,
+        condition=condition,
+        defaults={"experiment": phrase.experiment, "source": source},
+    )
+    old_files = [*job.staged.values(), *([job.motion.name] if job.motion else [])]
+    job.source = source
+    job.render = render or {}
+    job.random_words_seed = fields.pop("random_words_seed", phrase.pk)
+    job.motion = fields.pop("motion", "")
+    job.frame_total = phrase_frames(phrase)
+    job.staged = {}
+    job.save()
+    keep = {job.motion.name} if job.motion else set()
+    transaction.on_commit(lambda: [default_storage.delete(n) for n in old_files if n not in keep])
+    return job
+
+
+def phrase_frames(phrase: Phrase) -> int:
+    """The phrase's length in frames at 25 fps, from its audio (every clip of it has this)."""
+    if not phrase.audio:
+        raise JobError(f"phrase {phrase.key}: it has no audio, so its clips have no length")
+    with tempfile.TemporaryDirectory(prefix="audio-") as folder:
+        return pipeline.frames_for(pipeline.wav_seconds(_local(phrase.audio.name, Path(folder))))
+
+
+@transaction.atomic
+def add_motion_clip(
+    experiment: Experiment,
+    condition: Condition,
+    key: str,
+    motion_file,
+    *,
+    audio_file=None,
+    text: str = "",
+    render: dict | None = None,
+) -> ClipJob:
+    """A job that renders the uploaded ``motion_file`` for phrase ``key`` and ``condition``.
+
+    A new phrase needs ``audio_file`` (its WAV); an existing one keeps its audio unless one is
+    given. Raises JobError (nothing stored) for a WAV that cannot be read or a phrase with none.
+    """
+    phrase = experiment.phrases.filter(key=key).first()
+    if phrase is None:
+        if audio_file is None:
+            raise JobError(f"phrase {key!r} is new: upload its audio (WAV) with its motion")
+        phrase = Phrase.objects.create(experiment=experiment, key=key, text=text or key)
+    if audio_file is not None:
+        if phrase.audio:
+            old = phrase.audio.name
+            transaction.on_commit(lambda: default_storage.delete(old))
+        phrase.audio.save(f"{ordering.new_token()}.wav", audio_file, save=True)
+        try:
+            phrase_frames(phrase)
+        except pipeline.ClipError as error:
+            default_storage.delete(phrase.audio.name)
+            raise JobError(f"audio for {key!r}: {error}") from None
+    suffix = Path(motion_file.name).suffix.lower()
+    stored = default_storage.save(f"jobs/motion/{ordering.new_token()}{suffix}", motion_file)
+    return _job(phrase, condition, ClipJob.Source.MOTION, render, motion=stored)
+
+
+def enqueue(job: ClipJob) -> ClipJob:
+    """Ask for a (new) run of ``job``; the task is queued when the current transaction commits."""
+    from evaluation.tasks import render_clip_job
+
+    with transaction.atomic():
+        job = ClipJob.objects.select_for_update().get(pk=job.pk)
+        job.attempt += 1
+        job.status = ClipJob.Status.QUEUED
+        job.frames_done = 0
+        job.error = ""
+        job.started_at = job.finished_at = job.heartbeat_at = None
+        job.task_result_id = ""
+        job.save()
+        job_id, attempt = job.pk, job.attempt
+
+        def send():
+            result = render_clip_job.enqueue(job_id, attempt)
+            ClipJob.objects.filter(pk=job_id, attempt=attempt).update(task_result_id=result.id)
+
+        transaction.on_commit(send)
+    return job
+
+
+def retry(job: ClipJob) -> ClipJob:
+    """Run a failed job, or one whose worker was lost, again; JobError for any other."""
+    if not job.can_retry():
+        raise JobError(f"{job}: only a failed or stalled job can be retried")
+    return enqueue(job)
+
+
+# Running a job ----------------------------------------------------------------------------------
+
+
+def _local(name: str, folder: Path) -> Path:
+    """A local copy of the stored file ``name`` in ``folder`` (storage may be remote)."""
+    target = folder / Path(name).name
+    with default_storage.open(name, "rb") as source, open(target, "wb") as out:
+        shutil.copyfileobj(source, out)
+    return target
+
+
+def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
+    """The plain description of ``job``'s clip, its files copied into ``folder``."""
+    phrase = job.phrase
+    if not phrase.audio:
+        raise JobError(f"phrase {phrase.key}: it has no audio")
+    audio = _local(phrase.audio.name, folder)
+    if job.source == ClipJob.Source.MOTION:
+        return pipeline.ClipSpec(
+            timings=phrase.timings,
+            audio=audio,
+            n_frames=job.frame_total,
+            motion_path=_local(job.motion.name, folder),
+            render=job.render,
+        )
+    source = ConditionMotion.objects.filter(condition=job.condition).first()
+    if source is None or source.is_recording:
+        raise JobError(f"condition {job.condition.name}: no model makes its motion")
+    if not phrase.timings:
+        raise JobError(f"phrase {phrase.key}: it has no word timings for the model")
+    checkpoint = paths.models_dir() / source.checkpoint if source.checkpoint else None
+    return pipeline.ClipSpec(
+        timings=phrase.timings,
+        audio=audio,
+        n_frames=job.frame_total,
+        model=source.model_name,
+        checkpoint=checkpoint,
+        random_words_seed=job.random_words_seed,
+        render=job.render,
+    )
+
+
+def _current(job_id: int, attempt: int):
+    return ClipJob.objects.filter(pk=job_id, attempt=attempt)
+
+
+def run_job(job_id: int, attempt: int) -> str:
+    """Render job ``job_id`` (run ``attempt``), stage its files, publish its phrase if complete.
+
+    Returns what happened ("superseded", "published", "rendered"). A JobError or ClipError is
+    recorded on the job as its error and raised again (the task fails).
+    """
+    job = ClipJob.objects.select_related("phrase", "condition").filter(pk=job_id).first()
+    if job is None or job.attempt != attempt or job.status == ClipJob.Status.DONE:
+        return "superseded"
+    if job.status != ClipJob.Status.RENDERED:
+        try:
+            _render(job)
+        except Exception as error:
+            _fail(job_id, attempt, error)
+            raise
+    try:
+        return "published" if publish_phrase(job.phrase_id) else "rendered"
+    except Exception as error:
+        _fail(job_id, attempt, error)
+        raise
+
+
+def _fail(job_id: int, attempt: int, error: Exception) -> None:
+    expected = isinstance(error, JobError | pipeline.ClipError | ManifestError)
+    message = str(error) if expected else f"{type(error).__name__}: {error}"
+    _current(job_id, attempt).update(
+        status=ClipJob.Status.FAILED, error=message, finished_at=timezone.now()
+    )
+
+
+def _render(job: ClipJob) -> None:
+    now = timezone.now()
+    _current(job.pk, job.attempt).update(
+        status=ClipJob.Status.RUNNING, started_at=now, heartbeat_at=now, frames_done=0
+    )
+
+    def progress(done: int, total: int) -> None:
+        if done % PROGRESS_EVERY == 0 or done == total:
+            _current(job.pk, job.attempt).update(frames_done=done, heartbeat_at=timezone.now())
+
+    staged = {}
+    with tempfile.TemporaryDirectory(prefix="clip-job-") as folder:
+        spec = clip_spec(job, Path(folder))
+        clip = pipeline.make_clip(spec, Path(folder, "out"), progress=progress)
+        try:
+            for kind, suffix in KINDS:
+                path = getattr(clip, kind)
+                if path is not None:
+                    staged[kind] = _save(path, f"jobs/clips/{ordering.new_token()}{suffix}")
+            with transaction.atomic():
+                updated = _current(job.pk, job.attempt).update(
+                    status=ClipJob.Status.RENDERED,
+                    staged=staged,
+                    frames_done=clip.n_frames,
+                    finished_at=timezone.now(),
+                )
+        except BaseException:
+            for name in staged.values():
+                default_storage.delete(name)
+            raise
+    if not updated:  # retried meanwhile: the newer run owns the job
+        for name in staged.values():
+            default_storage.delete(name)
+
+
+def publish_phrase(phrase_id: int) -> bool:
+    """Publish the phrase's rendered clips when all its jobs are rendered; True if this call did.
+
+    The phrase's clips, new ones and those already published (their conditions not re-made),
+    are padded together to one byte size per kind and stored as new files, and the Stimulus rows
+    are created or updated in one transaction. Raises JobError when the phrase's clips differ in
+    length by more than a frame, or when published clips would change under existing responses.
+    """
+    phrase = Phrase.objects.select_related("experiment").get(pk=phrase_id)
+    jobs = list(phrase.clip_jobs.select_related("condition"))
+    pending = [j for j in jobs if j.status == ClipJob.Status.RENDERED]
+    if not pending or any(
+        j.status not in (ClipJob.Status.RENDERED, ClipJob.Status.DONE) for j in jobs
+    ):
+        return False
+    remade = {j.condition_id for j in pending}
+    kept = [s for s in phrase.stimuli.select_related("condition") if s.condition_id not in remade]
+    saved: list[str] = []
+    with tempfile.TemporaryDirectory(prefix="publish-") as folder:
+        folder = Path(folder)
+        specs = [_stimulus_spec(j.condition.name, j.staged, folder) for j in pending]
+        specs += [_stimulus_spec(s.condition.name, _files_of(s), folder) for s in kept]
+        spec = ManifestSpec(
+            slug=phrase.experiment.slug, title="", instructions="", scale="study",
+            slider_start=50, phrases_per_participant=1, completion_url="", conditions=[],
+            phrases=[PhraseSpec(phrase.key, phrase.text, phrase.timings, None, specs)],
+        )  # fmt: skip
+        try:
+            probes = importing.probe_phrases(spec)
+        except ManifestError as error:
+            raise JobError(f"phrase {phrase.key}: " + "; ".join(error.problems)) from None
+        copies = importing.equalised_copies(spec, folder / "padded")
+        stored = {}
+        try:
+            for s in specs:
+                token = ordering.new_token()
+                stored[s.condition] = {"token": token}
+                for kind, suffix in KINDS:
+                    copy = copies.get((0, s.condition, kind))
+                    if copy is not None:
+                        name = _save(copy, f"stimuli/{token}{suffix}")
+                        saved.append(name)
+                        stored[s.condition][kind] = name
+            with transaction.atomic():
+                if not _store(phrase, pending, kept, stored, probes):
+                    raise _AlreadyPublished
+        except _AlreadyPublished:
+            for name in saved:
+                default_storage.delete(name)
+            return False
+        except BaseException:
+            for name in saved:
+                default_storage.delete(name)
+            raise
+    return True
+
+
+class _AlreadyPublished(Exception):
+    """Another worker published the phrase first."""
+
+
+def _files_of(stimulus: Stimulus) -> dict:
+    return {kind: getattr(stimulus, kind).name for kind, _ in KINDS if getattr(stimulus, kind)}
+
+
+def _stimulus_spec(condition: str, names: dict, folder: Path) -> StimulusSpec:
+    local = {}
+    for kind, _suffix in KINDS:
+        if names.get(kind):
+            local[kind] = _local(names[kind], folder / condition)
+    return StimulusSpec(condition, local["mp4"], local.get("webm"), local.get("poster"))
+
+
+def _store(phrase: Phrase, pending, kept, stored: dict, probes: dict) -> bool:
+    """The Stimulus rows of the phrase's new files; False when its jobs changed meanwhile."""
+    Phrase.objects.select_for_update().filter(pk=phrase.pk).first()
+    current = {
+        j.pk: j.attempt
+        for j in ClipJob.objects.filter(phrase=phrase, status=ClipJob.Status.RENDERED)
+    }
+    if any(current.get(j.pk) != j.attempt for j in pending):
+        return False
+    old_files = []
+    if phrase.experiment.has_responses() and phrase.stimuli.exists():
+        raise JobError(
+            f"phrase {phrase.key}: the experiment has responses, so its published clips "
+            "cannot change; make the clips in a new experiment"
+        )
+    by_condition = {s.condition_id: s for s in phrase.stimuli.all()}
+    for job in pending:
+        stimulus = by_condition.get(job.condition_id) or Stimulus(
+            phrase=phrase, condition=job.condition
+        )
+        old_files += _files_of(stimulus).values() if stimulus.pk else []
+        _assign(stimulus, stored[job.condition.name], probes[(0, job.condition.name, "mp4")])
+        old_files += job.staged.values()
+    for stimulus in kept:
+        old_files += _files_of(stimulus).values()
+        _assign(stimulus, stored[stimulus.condition.name], None)
+    ClipJob.objects.filter(pk__in=[j.pk for j in pending]).update(
+        status=ClipJob.Status.DONE, staged={}
+    )
+    transaction.on_commit(lambda: [default_storage.delete(n) for n in old_files])
+    return True
+
+
+def _assign(stimulus: Stimulus, files: dict, probe) -> None:
+    stimulus.token = files["token"]
+    stimulus.mp4.name = files["mp4"]
+    stimulus.webm.name = files.get("webm", "")
+    stimulus.poster.name = files.get("poster", "")
+    if probe is not None:
+        stimulus.frame_count, stimulus.duration_s = probe
+    stimulus.save()
+
+
+# The study's experiment (make demo) ---------------------------------------------------------
+
+
+@transaction.atomic
+def create_from_definition(definition, *, code: str | None = None) -> list[ClipJob]:
+    """The experiment of a :class:`stimuli.study.StudyDefinition` as a draft, with its
+    conditions, their models, its phrases and a job per clip (not yet enqueued).
+
+    ``code`` keeps the participant link of an experiment it replaces. Raises JobError when an
+    experiment with the slug exists.
+    """
+    if Experiment.objects.filter(slug=definition.slug).exists():
+        raise JobError(f"an experiment with slug {definition.slug!r} exists")
+    experiment = Experiment.objects.create(
+        slug=definition.slug,
+        code=code or ordering.new_token(),
+        title=definition.title,
+        instructions=definition.instructions,
+        scale=definition.scale,
+        slider_start=definition.slider_start,
+        phrases_per_participant=len(definition.phrases),
+    )
+    conditions = []
+    for name, role, model, checkpoint in definition.conditions:
+        condition = Condition.objects.create(experiment=experiment, name=name, role=role)
+        ConditionMotion.objects.create(
+            condition=condition, model_name=model or "", checkpoint=checkpoint
+        )
+        conditions.append((condition, model))
+    saved, jobs = [], []
+    try:
+        for study_phrase in definition.phrases:
+            phrase = Phrase.objects.create(
+                experiment=experiment,
+                key=study_phrase.key,
+                text=study_phrase.text,
+                timings=study_phrase.timings,
+            )
+            phrase.audio.name = _save(study_phrase.audio, f"audio/{ordering.new_token()}.wav")
+            saved.append(phrase.audio.name)
+            phrase.save(update_fields=["audio"])
+            seed = study_phrase.random_words_seed
+            for condition, model in conditions:
+                if model:
+                    job = _job(phrase, condition, ClipJob.Source.TEXT, definition.render,
+                               random_words_seed=seed)  # fmt: skip
+                else:
+                    motion = _save(study_phrase.motion, f"jobs/motion/{ordering.new_token()}.npz")
+                    saved.append(motion)
+                    job = _job(phrase, condition, ClipJob.Source.MOTION, definition.render,
+                               motion=motion, random_words_seed=seed)  # fmt: skip
+                jobs.append(job)
+    except BaseException:
+        for name in saved:
+            default_storage.delete(name)
+        raise
+    return jobs

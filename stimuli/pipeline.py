@@ -1,0 +1,220 @@
+"""One clip from plain data: text -> speech and word timings -> motion -> rendered clip.
+
+The library half of the stimuli the survey app makes as background tasks (``evaluation.tasks``)
+and of ``make demo``; no Django here. A :class:`ClipSpec` says everything one clip needs, as
+paths and JSON values, so that any worker on any machine can make it:
+
+- the phrase: its word timings (``[[word, start_s, end_s], ...]``), its audio (a WAV) and its
+  length in frames at 25 fps, the same for every clip of the phrase;
+- where the motion comes from: a model (a name of ``synthesis.learning.names.MODEL_NAMES`` and
+  its checkpoint file; the random-word control draws its words from ``random_words_seed``) or a
+  motion file (BVH, CSV or NPZ, read by :func:`synthesis.motion.files.load_motion`).
+
+``speak_phrase`` makes a phrase from text (eSpeak NG), ``make_clip`` makes one clip. Loaded
+checkpoints and word vectors are kept per process, so a worker running many clips loads each
+once.
+"""
+
+import dataclasses
+import functools
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from synthesis import FPS
+
+if TYPE_CHECKING:
+    from renderer.clip import RenderedClip
+    from synthesis.motion.maths import Motion
+
+# A motion file may be this much longer or shorter than its phrase's audio; it is then cut or
+# held at its last frame to the phrase's length. More than this is refused as another take.
+MOTION_MISMATCH_S = 0.5
+
+
+class ClipError(ValueError):
+    """A clip cannot be made from what it was given; the message says what and where."""
+
+
+@dataclass(frozen=True)
+class ClipSpec:
+    """Everything one clip needs. ``model`` xor ``motion_path``; times in seconds."""
+
+    timings: list  # [[word, start_s, end_s], ...] of the phrase
+    audio: Path  # the phrase's WAV
+    n_frames: int  # the phrase's length at 25 fps; every clip of the phrase has it
+    model: str | None = None  # a model name (synthesis.learning.names.MODEL_NAMES)
+    checkpoint: Path | None = None  # its checkpoint file (default: <models>/<model>.pt)
+    random_words_seed: int | None = None  # for the random-word control
+    motion_path: Path | None = None  # a BVH, CSV or NPZ file instead of a model
+    render: dict = field(default_factory=dict)  # RenderSettings fields that differ from defaults
+
+    def __post_init__(self):
+        if (self.model is None) == (self.motion_path is None):
+            raise ClipError("a clip takes its motion from a model or from a motion file, not both")
+        if self.n_frames < 1:
+            raise ClipError(f"a phrase needs at least one frame, got {self.n_frames}")
+
+
+@dataclass(frozen=True)
+class SpokenPhrase:
+    """A phrase made from text by eSpeak NG: its timings, WAV and length in frames."""
+
+    text: str
+    timings: list  # [[word, start_s, end_s], ...]
+    audio: Path
+    n_frames: int
+
+
+def frames_for(duration_s: float) -> int:
+    """The number of frames at 25 fps of a phrase lasting ``duration_s`` (at least one)."""
+    from synthesis.learning.features import n_frames_for
+
+    return max(n_frames_for(duration_s, FPS), 1)
+
+
+def wav_seconds(path: Path) -> float:
+    """The length of a WAV file; ClipError naming it when it is no WAV."""
+    import wave
+
+    try:
+        with wave.open(str(path), "rb") as handle:
+            return handle.getnframes() / handle.getframerate()
+    except (wave.Error, EOFError, OSError) as error:
+        raise ClipError(f"{Path(path).name}: not a readable WAV file ({error})") from None
+
+
+def speak_phrase(text: str, audio: Path) -> SpokenPhrase:
+    """Speak ``text`` with eSpeak NG into the WAV ``audio``; its exact word timings.
+
+    Raises ClipError for text with no words (or that eSpeak NG cannot time).
+    """
+    from synthesis.words.text import TextError
+    from synthesis.words.tts import TtsError, speak
+
+    try:
+        speech = speak(text)
+    except (TextError, TtsError, ValueError) as error:
+        raise ClipError(f"{text[:60]!r}: {error}") from None
+    audio = Path(audio)
+    audio.parent.mkdir(parents=True, exist_ok=True)
+    speech.write_wav(audio)
+    timings = [[w.word, w.start_s, w.end_s] for w in speech.words]
+    return SpokenPhrase(text, timings, audio, frames_for(speech.duration_s))
+
+
+@functools.lru_cache(maxsize=8)
+def _model(checkpoint: str, mtime_ns: int):
+    from synthesis.learning.checkpoints import load_checkpoint
+
+    return load_checkpoint(Path(checkpoint))
+
+
+@functools.lru_cache(maxsize=1)
+def _vectors():
+    from synthesis.words.embeddings import load_default
+
+    return load_default()
+
+
+def model_motion(spec: ClipSpec) -> "Motion":
+    """The model's motion for the phrase's words, ``spec.n_frames`` long."""
+    from synthesis.learning.names import MODEL_NAMES, RANDOM_WORD_CONTROL
+    from synthesis.learning.synthesize import checkpoint_for, synthesize_words
+    from synthesis.words.timing import Word
+
+    if spec.model not in MODEL_NAMES:
+        raise ClipError(f"unknown model {spec.model!r}; the models are {', '.join(MODEL_NAMES)}")
+    is_control = spec.model == RANDOM_WORD_CONTROL
+    try:
+        path = Path(spec.checkpoint) if spec.checkpoint else checkpoint_for(spec.model)[0]
+    except FileNotFoundError as error:
+        raise ClipError(str(error)) from None
+    if not path.is_file():
+        raise ClipError(f"no checkpoint file {path} for model {spec.model!r}")
+    model = _model(str(path.resolve()), path.stat().st_mtime_ns)
+    words = [Word(str(w), float(s), float(e)) for w, s, e in spec.timings]
+    seed = spec.random_words_seed if is_control else None
+    if is_control and seed is None:
+        raise ClipError("the random-word control needs random_words_seed")
+    motion = synthesize_words(
+        words, model, _vectors(), duration_s=spec.n_frames / FPS, random_words_seed=seed
+    )
+    return fit_frames(motion, spec.n_frames, source=spec.model)
+
+
+def file_motion(spec: ClipSpec) -> "Motion":
+    """The motion file at 25 fps, cut or held to ``spec.n_frames`` (ClipError if far off)."""
+    from synthesis.motion.files import MotionFileError, load_motion
+    from synthesis.motion.maths import resample
+
+    path = Path(spec.motion_path)
+    try:
+        motion = load_motion(path)
+        motion = resample(motion, FPS) if motion.fps != FPS else motion
+    except (MotionFileError, ValueError, OSError) as error:
+        raise ClipError(f"{path.name}: {error}") from None
+    return fit_frames(motion, spec.n_frames, source=path.name)
+
+
+def fit_frames(motion: "Motion", n_frames: int, *, source: str) -> "Motion":
+    """``motion`` with exactly ``n_frames``: cut, or its last frame held. ClipError when the two
+    lengths differ by more than MOTION_MISMATCH_S."""
+    import numpy as np
+
+    from synthesis.motion.maths import Motion
+
+    off_s = abs(motion.n_frames - n_frames) / FPS
+    if off_s > MOTION_MISMATCH_S:
+        raise ClipError(
+            f"{source}: the motion lasts {motion.n_frames / FPS:.2f} s, the phrase's audio "
+            f"{n_frames / FPS:.2f} s; they may differ by at most {MOTION_MISMATCH_S} s"
+        )
+    data = motion.data[:n_frames]
+    if len(data) < n_frames:
+        data = np.concatenate([data, np.repeat(data[-1:], n_frames - len(data), axis=0)])
+    return Motion(data, motion.fps)
+
+
+def motion_for(spec: ClipSpec) -> "Motion":
+    return file_motion(spec) if spec.motion_path is not None else model_motion(spec)
+
+
+def render_settings(changed: dict):
+    """:class:`renderer.render.RenderSettings` with the fields in ``changed`` (JSON values)."""
+    from renderer.render import RenderSettings
+
+    values = dict(changed)
+    if "background_rgb" in values:
+        values["background_rgb"] = tuple(float(c) for c in values["background_rgb"])
+    try:
+        return dataclasses.replace(RenderSettings(), **values)
+    except TypeError as error:
+        raise ClipError(f"render settings: {error}") from None
+
+
+def make_clip(
+    spec: ClipSpec, out_dir: Path, *, stem: str = "clip", progress=None
+) -> "RenderedClip":
+    """Make the clip ``spec`` describes in ``out_dir`` (``<stem>.mp4``, ``.webm``, ``.png``).
+
+    The poster is the head at rest, the same for every condition (a blind experiment). Files
+    appear under their names only when complete (:func:`renderer.clip.render_clip`).
+    ``progress(frames_done, n_frames)`` is called as frames are rendered. Raises ClipError for
+    input that cannot make a clip (a motion file of another length, a missing checkpoint).
+    """
+    from renderer.clip import render_clip
+
+    audio = Path(spec.audio)
+    if not audio.is_file():
+        raise ClipError(f"no audio file {audio}")
+    motion = motion_for(spec)
+    return render_clip(
+        motion,
+        Path(out_dir),
+        audio=audio,
+        stem=stem,
+        settings=render_settings(spec.render),
+        progress=progress,
+        poster="rest",
+    )
