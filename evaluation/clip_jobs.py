@@ -4,7 +4,7 @@ How a clip gets from a submission to a participant's page:
 
 1. ``add_text_phrases`` (eSpeak NG makes each phrase's audio and timings) or
    ``add_motion_clip`` (an uploaded BVH, CSV or NPZ file with the phrase's WAV) creates a
-   :class:`ClipJob` per clip, and ``enqueue`` hands it to the task queue (``evaluation.tasks``),
+   :class:`ClipJob` per clip, and ``evaluation.tasks.enqueue`` hands it to the task queue,
    after the submission's transaction commits.
 2. ``run_job`` (in a worker) renders the clip into a temporary folder with
    :func:`stimuli.pipeline.make_clip`, copies the finished files into storage under ``jobs/``
@@ -16,7 +16,7 @@ How a clip gets from a submission to a participant's page:
    in one transaction. Until then nothing of the phrase's new clips is served.
 
 A killed worker leaves a job "running" with an old heartbeat and at worst unreferenced files in
-storage, never a Stimulus row with a partial file; ``retry`` runs it again. Every run carries the
+storage, never a Stimulus row with a partial file; ``evaluation.tasks.retry`` runs it again. Every run carries the
 job's ``attempt``; a run of an older attempt does nothing, and running a job twice (a queue that
 delivers a task twice) publishes it once.
 """
@@ -187,41 +187,12 @@ def add_motion_clip(
     return _job(phrase, condition, ClipJob.Source.MOTION, render, motion=stored)
 
 
-def enqueue(job: ClipJob) -> ClipJob:
-    """Ask for a (new) run of ``job``; the task is queued when the current transaction commits."""
-    from evaluation.tasks import render_clip_job
-
-    with transaction.atomic():
-        job = ClipJob.objects.select_for_update().get(pk=job.pk)
-        job.attempt += 1
-        job.status = ClipJob.Status.QUEUED
-        job.frames_done = 0
-        job.error = ""
-        job.started_at = job.finished_at = job.heartbeat_at = None
-        job.task_result_id = ""
-        job.save()
-        job_id, attempt = job.pk, job.attempt
-
-        def send():
-            result = render_clip_job.enqueue(job_id, attempt)
-            ClipJob.objects.filter(pk=job_id, attempt=attempt).update(task_result_id=result.id)
-
-        transaction.on_commit(send)
-    return job
-
-
-def retry(job: ClipJob) -> ClipJob:
-    """Run a failed job, or one whose worker was lost, again; JobError for any other."""
-    if not job.can_retry():
-        raise JobError(f"{job}: only a failed or stalled job can be retried")
-    return enqueue(job)
-
-
 # Running a job ----------------------------------------------------------------------------------
 
 
 def _local(name: str, folder: Path) -> Path:
     """A local copy of the stored file ``name`` in ``folder`` (storage may be remote)."""
+    folder.mkdir(parents=True, exist_ok=True)
     target = folder / Path(name).name
     with default_storage.open(name, "rb") as source, open(target, "wb") as out:
         shutil.copyfileobj(source, out)
@@ -348,8 +319,11 @@ def publish_phrase(phrase_id: int) -> bool:
     saved: list[str] = []
     with tempfile.TemporaryDirectory(prefix="publish-") as folder:
         folder = Path(folder)
-        specs = [_stimulus_spec(j.condition.name, j.staged, folder) for j in pending]
-        specs += [_stimulus_spec(s.condition.name, _files_of(s), folder) for s in kept]
+        sources = [(j.condition.name, j.staged) for j in pending]
+        sources += [(s.condition.name, _files_of(s)) for s in kept]
+        specs = [
+            _stimulus_spec(name, files, folder / str(i)) for i, (name, files) in enumerate(sources)
+        ]
         spec = ManifestSpec(
             slug=phrase.experiment.slug, title="", instructions="", scale="study",
             slider_start=50, phrases_per_participant=1, completion_url="", conditions=[],
@@ -359,6 +333,7 @@ def publish_phrase(phrase_id: int) -> bool:
             probes = importing.probe_phrases(spec)
         except ManifestError as error:
             raise JobError(f"phrase {phrase.key}: " + "; ".join(error.problems)) from None
+        (folder / "padded").mkdir()
         copies = importing.equalised_copies(spec, folder / "padded")
         stored = {}
         try:
@@ -397,7 +372,7 @@ def _stimulus_spec(condition: str, names: dict, folder: Path) -> StimulusSpec:
     local = {}
     for kind, _suffix in KINDS:
         if names.get(kind):
-            local[kind] = _local(names[kind], folder / condition)
+            local[kind] = _local(names[kind], folder)
     return StimulusSpec(condition, local["mp4"], local.get("webm"), local.get("poster"))
 
 

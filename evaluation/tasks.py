@@ -9,7 +9,10 @@ one render per core.
 
 from django_tasks import task
 
+from django.db import transaction
+
 from evaluation import clip_jobs
+from evaluation.models import ClipJob
 
 
 @task()
@@ -17,3 +20,31 @@ def render_clip_job(job_id: int, attempt: int) -> str:
     """Render the clip of ClipJob ``job_id`` and publish its phrase when all its clips are made
     (:func:`evaluation.clip_jobs.run_job`). A run of an older ``attempt`` does nothing."""
     return clip_jobs.run_job(job_id, attempt)
+
+
+def enqueue(job: ClipJob) -> ClipJob:
+    """Ask for a (new) run of ``job``; the task is queued when the current transaction commits."""
+    with transaction.atomic():
+        job = ClipJob.objects.select_for_update().get(pk=job.pk)
+        job.attempt += 1
+        job.status = ClipJob.Status.QUEUED
+        job.frames_done = 0
+        job.error = ""
+        job.started_at = job.finished_at = job.heartbeat_at = None
+        job.task_result_id = ""
+        job.save()
+        job_id, attempt = job.pk, job.attempt
+
+        def send():
+            result = render_clip_job.enqueue(job_id, attempt)
+            ClipJob.objects.filter(pk=job_id, attempt=attempt).update(task_result_id=result.id)
+
+        transaction.on_commit(send)
+    return job
+
+
+def retry(job: ClipJob) -> ClipJob:
+    """Run a failed job, or one whose worker was lost, again; JobError for any other."""
+    if not job.can_retry():
+        raise clip_jobs.JobError(f"{job}: only a failed or stalled job can be retried")
+    return enqueue(job)
