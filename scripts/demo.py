@@ -2,10 +2,13 @@
 
 1. the procedural corpus (var/corpus; about 2 minutes the first time) - PROCEDURAL DATA;
 2. the trained models (committed under models/; see README for why);
-3. the study's stimuli: 9 test phrases x 4 conditions, rendered with audio (var/demo/stimuli);
-4. the database (var/db.sqlite3), an admin account and the experiment; with DEMO_SIMULATED=N,
-   N SIMULATED participants (``manage.py simulate_participants``) so that the report has data;
-5. the background worker (django-tasks' db_worker) and the web server (gunicorn).
+3. the database (var/db.sqlite3), an admin account and the study's experiment
+   (``stimuli.study.definition``: its conditions, their models, 9 test phrases);
+4. the study's stimuli, 9 phrases x 4 conditions, made by the app's own background tasks
+   (``evaluation.tasks``): enqueued, then run by two worker processes (``manage.py db_worker
+   --batch``, one per core), as a researcher's clips are; with DEMO_SIMULATED=N, N SIMULATED
+   participants (``manage.py simulate_participants``) so that the report has data;
+5. the background workers (django-tasks' db_worker, one per core) and the web server (gunicorn).
 
 Everything already built is reused, so a second run starts in seconds. Ctrl-C stops both
 processes.
@@ -18,6 +21,7 @@ than the study's 9 of 5 to 9 s.
 """
 
 import argparse
+import json
 import os
 import secrets
 import signal
@@ -37,6 +41,9 @@ CORPUS = ROOT / paths.corpus_dir()
 MODELS = ROOT / paths.models_dir()
 STIMULI = ROOT / default_out_dir()
 PASSWORD_FILE = VAR / "demo" / "admin-password.txt"
+# Task worker processes, one per core of the two-core machine: each runs one task (one render)
+# at a time, so at most one render runs per core.
+WORKERS = int(os.environ.get("DEMO_WORKERS", "2"))
 ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
 # Opt-in: DEMO_SIMULATED=20 adds 20 SIMULATED participants (once), so the report has data.
 SIMULATED_VARIABLE = "DEMO_SIMULATED"
@@ -129,20 +136,14 @@ def ensure_models(procedural: bool) -> None:
     say(f"models: using {_shown(MODELS)}{committed}")
 
 
-def ensure_django(manifest: Path, slug: str, stimuli_rebuilt: bool) -> str:
-    """Migrate, create the admin and the experiment ``slug``; returns the participant link path.
-
-    When the stimuli were rebuilt, the experiment is replaced by the new ones, unless it already
-    has responses (then it is kept, with a warning: responses are never thrown away).
-    """
+def ensure_django() -> None:
+    """Migrate and create the admin account (its password kept in PASSWORD_FILE)."""
     os.environ.setdefault("DJANGO_SETTINGS_MODULE", "config.settings")
     run("manage.py", "migrate", "--no-input", "-v", "0")
     import django
 
     django.setup()
     from django.contrib.auth import get_user_model
-
-    from evaluation.models import Experiment
 
     User = get_user_model()
     if not PASSWORD_FILE.exists():
@@ -157,20 +158,91 @@ def ensure_django(manifest: Path, slug: str, stimuli_rebuilt: bool) -> str:
         admin.save()
     say(f"admin: http://{ADDRESS}/admin/  user admin  password {password}")
 
-    existing = Experiment.objects.filter(slug=slug).first()
-    if existing is None:
-        say("experiment: importing the study's experiment")
-        run("manage.py", "import_experiment", str(manifest), "--open")
-    elif stimuli_rebuilt and not existing.has_responses():
-        say("experiment: replacing it with the rebuilt stimuli (it has no responses yet)")
-        run("manage.py", "import_experiment", str(manifest), "--open", "--replace")
-    elif stimuli_rebuilt:
-        say("warning: the stimuli were rebuilt but the experiment has responses; keeping it")
-    experiment = Experiment.objects.get(slug=slug)
+
+def _complete(experiment, definition) -> bool:
+    """Whether every clip of the study's experiment is published."""
+    from evaluation.models import Stimulus
+
+    expected = len(definition.phrases) * len(definition.conditions)
+    published = Stimulus.objects.filter(phrase__experiment=experiment).count()
+    return published == expected and not experiment.clip_jobs.exclude(status="done").exists()
+
+
+def ensure_experiment(definition) -> str:
+    """The study's experiment with every clip made; returns the participant link's path.
+
+    Reused when its stamp (what the clips are made from) is unchanged and every clip is there.
+    Otherwise it is made again by the tasks, keeping its participant link, unless it has
+    responses: then it is kept as it is, with a warning (responses are never thrown away).
+    """
+    from django.core.files.storage import default_storage
+    from django.db import transaction
+
+    from evaluation.models import Experiment
+
+    stamp_path = STIMULI / "stamp.json"
+    existing = Experiment.objects.filter(slug=definition.slug).first()
+    same = stamp_path.exists() and json.loads(stamp_path.read_text()) == definition.stamp
+    if existing is not None and same and _complete(existing, definition):
+        say(f"stimuli: reusing the experiment's {existing.clip_jobs.count()} clips")
+    elif existing is not None and existing.has_responses():
+        say("warning: the stimuli would be made again but the experiment has responses; keeping it")
+    else:
+        code = None
+        if existing is not None:
+            say("experiment: making it again (its stimuli changed or are incomplete; no responses)")
+            code = existing.code
+            names = existing.media_names()
+            for job in existing.clip_jobs.all():
+                names += [*job.staged.values(), *([job.motion.name] if job.motion else [])]
+            with transaction.atomic():
+                existing.delete()
+            for name in names:
+                default_storage.delete(name)
+        stamp_path.unlink(missing_ok=True)
+        make_stimuli(definition, code)
+        stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
+    experiment = Experiment.objects.get(slug=definition.slug)
     if experiment.status != Experiment.Status.OPEN:
         experiment.status = Experiment.Status.OPEN
         experiment.save(update_fields=["status"])
     return f"/s/{experiment.code}/"
+
+
+def start_workers(*extra: str) -> list[subprocess.Popen]:
+    """WORKERS task worker processes: one task at a time each, so one render per core."""
+    command = [sys.executable, "manage.py", "db_worker", "--no-startup-delay", *extra]
+    return [subprocess.Popen(command, cwd=ROOT) for _ in range(WORKERS)]
+
+
+def make_stimuli(definition, code: str | None) -> None:
+    """Create the experiment from the study's definition and run its clip tasks to the end."""
+    from evaluation import clip_jobs, tasks
+    from evaluation.models import ClipJob
+
+    started = time.monotonic()
+    jobs = clip_jobs.create_from_definition(definition, code=code)
+    for job in jobs:
+        tasks.enqueue(job)
+    say(
+        f"stimuli: {len(jobs)} clip tasks ({len(definition.phrases)} phrases x "
+        f"{len(definition.conditions)} conditions), run by {WORKERS} worker processes"
+    )
+    workers = start_workers("--batch", "--interval", "0.2", "--verbosity", "0")
+    shown = -1
+    while any(w.poll() is None for w in workers):
+        done = ClipJob.objects.filter(
+            experiment__slug=definition.slug, status__in=["rendered", "done"]
+        ).count()
+        if done != shown:
+            say(f"  rendered {done}/{len(jobs)}")
+            shown = done
+        time.sleep(1)
+    failed = ClipJob.objects.filter(experiment__slug=definition.slug).exclude(status="done")
+    if failed.exists():
+        problems = "; ".join(f"{job}: {job.error or 'not run'}" for job in failed)
+        raise SystemExit(f"error: clips not made: {problems}")
+    say(f"stimuli: {len(jobs)} clips made and published in {time.monotonic() - started:.0f} s")
 
 
 def simulated_count() -> int:
@@ -218,7 +290,7 @@ def serve(link: str, procedural: bool) -> int:
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
     run("manage.py", "collectstatic", "--no-input", "-v", "0")  # WhiteNoise serves them
-    worker = subprocess.Popen([sys.executable, "manage.py", "db_worker"], cwd=ROOT)
+    workers = start_workers()
     server = subprocess.Popen([sys.executable, "-m", "gunicorn", *GUNICORN_ARGS], cwd=ROOT)
     try:
         wait_until_up(f"http://{ADDRESS}{link}")
@@ -228,15 +300,15 @@ def serve(link: str, procedural: bool) -> int:
         )
         say(f"participant link: http://{ADDRESS}{link}")
         say(f"researcher admin: http://{ADDRESS}/admin/ (password in {_shown(PASSWORD_FILE)})")
-        say("Ctrl-C stops the server and the worker")
+        say("Ctrl-C stops the server and the workers")
         return server.wait()
     except KeyboardInterrupt:
         return 0
     finally:
-        for process in (server, worker):
+        for process in (server, *workers):
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
-        for process in (server, worker):
+        for process in (server, *workers):
             try:
                 process.wait(timeout=10)
             except subprocess.TimeoutExpired:
@@ -265,24 +337,19 @@ def main(argv=None) -> int:
     simulated = simulated_count()  # before the long builds, so a bad value fails at once
     procedural = ensure_corpus()
     ensure_models(procedural)
-    from stimuli.study import STUDY_SLUG, StimuliError, build
+    from stimuli.study import STUDY_SLUG, StimuliError, definition
 
     try:
-        manifest, rebuilt = build(
-            CORPUS,
-            MODELS,
-            STIMULI,
-            log=say,
-            n_phrases=args.phrases,
-            min_s=args.min_s,
-            max_s=args.max_s,
+        study = definition(
+            CORPUS, MODELS, STIMULI, n_phrases=args.phrases, min_s=args.min_s, max_s=args.max_s
         )
     except StimuliError as error:
         raise SystemExit(
             f"error: {error}; ask for fewer or other phrases with "
             'DEMO_ARGS="--phrases N --min-s S --max-s S"'
         ) from None
-    link = ensure_django(manifest, STUDY_SLUG, rebuilt)
+    ensure_django()
+    link = ensure_experiment(study)
     ensure_simulated(STUDY_SLUG, simulated)
     if simulated:
         say(f"report: http://{ADDRESS}/staff/experiments/{STUDY_SLUG}/report/")
