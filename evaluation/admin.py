@@ -5,6 +5,7 @@ from django.db.models import Count
 from django.urls import reverse
 from django.utils.html import format_html
 
+from evaluation.admin_tasks import ClipTasksAdmin
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -37,7 +38,7 @@ class AttentionCheckInline(admin.TabularInline):
 
 
 @admin.register(Experiment)
-class ExperimentAdmin(admin.ModelAdmin):
+class ExperimentAdmin(ClipTasksAdmin, admin.ModelAdmin):
     list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
     list_filter = ["status", "scale"]
     search_fields = ["title", "slug"]

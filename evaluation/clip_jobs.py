@@ -76,12 +76,13 @@ def _new_key(experiment: Experiment, taken: set[str]) -> str:
 
 @transaction.atomic
 def add_text_phrases(
-    experiment: Experiment, texts: list[str], *, render: dict | None = None
+    experiment: Experiment, phrases: list, *, render: dict | None = None
 ) -> list[ClipJob]:
-    """A phrase per text, spoken by eSpeak NG, and a job for each model condition's clip.
+    """A phrase per item and a job for each model condition's clip. An item is a text, spoken by
+    eSpeak NG, or ``(text, wav path, timings path)`` for a phrase with its own recording.
 
     Raises JobError (nothing stored) when the experiment has no model condition, or listing every
-    text that cannot be spoken.
+    phrase that cannot be spoken or read, by its line.
     """
     conditions = model_conditions(experiment)
     if not conditions:
@@ -89,29 +90,32 @@ def add_text_phrases(
             "no condition of this experiment has a model to make its motion; "
             "choose one for a condition first"
         )
-    texts = [t.strip() for t in texts if t.strip()]
-    if not texts:
+    items = [p if isinstance(p, tuple) else p.strip() for p in phrases]
+    if not [p for p in items if p]:
         raise JobError("no phrases given: write one phrase per line")
     taken = set(experiment.phrases.values_list("key", flat=True))
     saved, jobs, problems = [], [], []
     with tempfile.TemporaryDirectory(prefix="speak-") as folder:
-        spoken = []
-        for line, text in enumerate(texts, start=1):
+        made = []
+        for line, item in enumerate(items, start=1):
             try:
-                spoken.append(pipeline.speak_phrase(text, Path(folder, f"{line}.wav")))
+                if isinstance(item, tuple):
+                    made.append(pipeline.phrase_from_files(*item))
+                elif item:
+                    made.append(pipeline.speak_phrase(item, Path(folder, f"{line}.wav")))
             except pipeline.ClipError as error:
                 problems.append(f"line {line}: {error}")
         if problems:
             raise JobError("; ".join(problems))
         try:
-            for phrase_spoken in spoken:
+            for spoken in made:
                 phrase = Phrase.objects.create(
                     experiment=experiment,
                     key=_new_key(experiment, taken),
-                    text=phrase_spoken.text,
-                    timings=phrase_spoken.timings,
+                    text=spoken.text,
+                    timings=spoken.timings,
                 )
-                phrase.audio.name = _save(phrase_spoken.audio, f"audio/{ordering.new_token()}.wav")
+                phrase.audio.name = _save(spoken.audio, f"audio/{ordering.new_token()}.wav")
                 saved.append(phrase.audio.name)
                 phrase.save(update_fields=["audio"])
                 for condition in conditions:

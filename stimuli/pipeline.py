@@ -218,3 +218,45 @@ def make_clip(
         progress=progress,
         poster="rest",
     )
+
+
+def phrase_from_files(text: str, audio: Path, timings: Path) -> SpokenPhrase:
+    """A phrase with its own recording: the WAV ``audio`` and a word timings file (TextGrid,
+    TSV/CSV or JSON, :func:`synthesis.words.timing.read_timings`). ClipError naming the file
+    that cannot be read."""
+    from synthesis.words.timing import TimingError, read_timings
+
+    duration_s = wav_seconds(audio)
+    try:
+        words = read_timings(timings)
+    except (TimingError, ValueError, OSError) as error:
+        raise ClipError(f"{Path(timings).name}: {error}") from None
+    rows = [[w.word, w.start_s, w.end_s] for w in words]
+    return SpokenPhrase(text, rows, Path(audio), frames_for(duration_s))
+
+
+# Which model names each checkpoint kind can be: the RNN's also drives the random-word control.
+NAMES_OF_KIND = {
+    "rnn": ("rnn", "rnn_random_words"),
+    "encdec": ("encdec",),
+    "encdec_attention": ("encdec_attention",),
+}
+
+
+@functools.lru_cache(maxsize=32)
+def _checkpoint_kind(path: str, mtime_ns: int) -> str | None:
+    from synthesis.learning.checkpoints import read_checkpoint
+
+    try:
+        return read_checkpoint(path)["model"]
+    except (ValueError, OSError):
+        return None
+
+
+def model_choices(models_dir: Path) -> list[tuple[str, str]]:
+    """``(model name, checkpoint file name)`` for every readable checkpoint in ``models_dir``."""
+    choices = []
+    for path in sorted(Path(models_dir).glob("*.pt")):
+        kind = _checkpoint_kind(str(path), path.stat().st_mtime_ns)
+        choices += [(name, path.name) for name in NAMES_OF_KIND.get(kind, ())]
+    return choices
