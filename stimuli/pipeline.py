@@ -133,13 +133,18 @@ def model_motion(spec: ClipSpec) -> "Motion":
     if not path.is_file():
         raise ClipError(f"no checkpoint file {path} for model {spec.model!r}")
     model = _model(str(path.resolve()), path.stat().st_mtime_ns)
+    if spec.model not in NAMES_OF_KIND.get(model.kind, ()):
+        raise ClipError(f"{path.name} is a {model.kind} checkpoint, not one for {spec.model}")
     words = [Word(str(w), float(s), float(e)) for w, s, e in spec.timings]
     seed = spec.random_words_seed if is_control else None
     if is_control and seed is None:
         raise ClipError("the random-word control needs random_words_seed")
-    motion = synthesize_words(
-        words, model, _vectors(), duration_s=spec.n_frames / FPS, random_words_seed=seed
-    )
+    try:
+        motion = synthesize_words(
+            words, model, _vectors(), duration_s=spec.n_frames / FPS, random_words_seed=seed
+        )
+    except ValueError as error:
+        raise ClipError(f"{spec.model} ({path.name}): {error}") from None
     return fit_frames(motion, spec.n_frames, source=spec.model)
 
 
@@ -243,20 +248,17 @@ NAMES_OF_KIND = {
 }
 
 
-@functools.lru_cache(maxsize=32)
-def _checkpoint_kind(path: str, mtime_ns: int) -> str | None:
-    from synthesis.learning.checkpoints import read_checkpoint
-
-    try:
-        return read_checkpoint(path)["model"]
-    except (ValueError, OSError):
-        return None
-
-
 def model_choices(models_dir: Path) -> list[tuple[str, str]]:
-    """``(model name, checkpoint file name)`` for every readable checkpoint in ``models_dir``."""
+    """``(model name, checkpoint file name)`` for the checkpoints in ``models_dir``.
+
+    A file named after its kind (``rnn.pt``, ``encdec.pt``) offers that kind's names; any other
+    ``.pt`` file every name (its kind is checked when a clip is made). No checkpoint is opened,
+    so a web page can call this without loading PyTorch.
+    """
     choices = []
     for path in sorted(Path(models_dir).glob("*.pt")):
-        kind = _checkpoint_kind(str(path), path.stat().st_mtime_ns)
-        choices += [(name, path.name) for name in NAMES_OF_KIND.get(kind, ())]
+        names = NAMES_OF_KIND.get(path.stem) or tuple(
+            n for ns in NAMES_OF_KIND.values() for n in ns
+        )
+        choices += [(name, path.name) for name in names]
     return choices
