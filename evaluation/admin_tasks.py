@@ -209,7 +209,9 @@ class ClipTasksAdmin:
 
     def tasks_view(self, request, pk: int, forms_given: dict | None = None):
         experiment = self._experiment(request, pk)
-        jobs = list(experiment.clip_jobs.select_related("phrase", "condition"))
+        # The newest phrases first: what was just submitted is at the top.
+        jobs = experiment.clip_jobs.select_related("phrase", "condition")
+        jobs = list(jobs.order_by("-phrase__pk", "condition__pk"))
         given = forms_given or {}
         context = {
             **self.admin_site.each_context(request),

@@ -19,6 +19,10 @@ from evaluation.models import ClipJob
 def render_clip_job(job_id: int, attempt: int) -> str:
     """Render the clip of ClipJob ``job_id`` and publish its phrase when all its clips are made
     (:func:`evaluation.clip_jobs.run_job`). A run of an older ``attempt`` does nothing."""
+    import torch
+
+    # One task per core: the model's forward pass takes one thread, as the render does.
+    torch.set_num_threads(1)
     return clip_jobs.run_job(job_id, attempt)
 
 
