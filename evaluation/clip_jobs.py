@@ -250,6 +250,9 @@ def run_job(job_id: int, attempt: int) -> str:
     if job.status != ClipJob.Status.RENDERED:
         try:
             _render(job)
+        except (KeyboardInterrupt, SystemExit):  # the worker was told to stop
+            _fail(job_id, attempt, JobError("the worker stopped during this task; retry it"))
+            raise
         except Exception as error:
             _fail(job_id, attempt, error)
             raise

@@ -160,12 +160,17 @@ def ensure_django() -> None:
 
 
 def _complete(experiment, definition) -> bool:
-    """Whether every clip of the study's experiment is published."""
+    """Whether every clip of the study's phrases and conditions is published (clips a researcher
+    added to the experiment since do not count)."""
     from evaluation.models import Stimulus
 
     expected = len(definition.phrases) * len(definition.conditions)
-    published = Stimulus.objects.filter(phrase__experiment=experiment).count()
-    return published == expected and not experiment.clip_jobs.exclude(status="done").exists()
+    published = Stimulus.objects.filter(
+        phrase__experiment=experiment,
+        phrase__key__in=[p.key for p in definition.phrases],
+        condition__name__in=[c[0] for c in definition.conditions],
+    ).count()
+    return published == expected
 
 
 def ensure_experiment(definition) -> str:
