@@ -43,14 +43,16 @@ def database_url() -> str:
     )
 
 
-def start_worker(*extra: str) -> subprocess.Popen:
-    """``manage.py db_worker`` on the test database and media folder, in its own process."""
+def start_worker(*extra: str, **variables: str) -> subprocess.Popen:
+    """``manage.py db_worker`` on the test database and media folder, in its own process, with
+    the environment ``variables`` added."""
     env = {
         **os.environ,
         "DATABASE_URL": database_url(),
         "HEADMOTION_MEDIA_ROOT": str(settings.MEDIA_ROOT),
         "PYOPENGL_PLATFORM": "egl",
         "DJANGO_SETTINGS_MODULE": "config.settings",
+        **variables,
     }
     command = [sys.executable, "manage.py", "db_worker", "--no-startup-delay", "--interval", "0.2"]
     return subprocess.Popen(
