@@ -871,5 +871,15 @@ class ClipJob(models.Model):
         last = self.heartbeat_at or self.started_at
         return last is None or (timezone.now() - last).total_seconds() > after_s
 
+    def is_unpublished(self, after_s: float = 120.0) -> bool:
+        """Rendered long ago, with no clip of its phrase still to make: the worker that should
+        have published the phrase was lost while publishing."""
+        if self.status != self.Status.RENDERED or self.finished_at is None:
+            return False
+        if (timezone.now() - self.finished_at).total_seconds() <= after_s:
+            return False
+        waiting = [self.Status.QUEUED, self.Status.RUNNING, self.Status.FAILED]
+        return not ClipJob.objects.filter(phrase_id=self.phrase_id, status__in=waiting).exists()
+
     def can_retry(self) -> bool:
-        return self.status == self.Status.FAILED or self.is_stalled()
+        return self.status == self.Status.FAILED or self.is_stalled() or self.is_unpublished()

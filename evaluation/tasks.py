@@ -26,11 +26,17 @@ def render_clip_job(job_id: int, attempt: int) -> str:
     return clip_jobs.run_job(job_id, attempt)
 
 
-def enqueue(job: ClipJob) -> ClipJob:
-    """Ask for a (new) run of ``job``; the task is queued when the current transaction commits."""
+def enqueue(job: ClipJob, *, publish_only: bool = False) -> ClipJob:
+    """Ask for a (new) run of ``job``; the task is queued when the current transaction commits.
+    With ``publish_only`` a rendered job keeps its files and the run only publishes its phrase."""
     with transaction.atomic():
         job = ClipJob.objects.select_for_update().get(pk=job.pk)
         job.attempt += 1
+        if publish_only and job.status == ClipJob.Status.RENDERED:
+            job.save(update_fields=["attempt"])
+            job_id, attempt = job.pk, job.attempt
+            transaction.on_commit(lambda: render_clip_job.enqueue(job_id, attempt))
+            return job
         job.status = ClipJob.Status.QUEUED
         job.frames_done = 0
         job.error = ""
@@ -51,4 +57,4 @@ def retry(job: ClipJob) -> ClipJob:
     """Run a failed job, or one whose worker was lost, again; JobError for any other."""
     if not job.can_retry():
         raise clip_jobs.JobError(f"{job}: only a failed or stalled job can be retried")
-    return enqueue(job)
+    return enqueue(job, publish_only=job.is_unpublished())

@@ -123,3 +123,29 @@ def test_a_new_phrase_needs_its_audio():
             experiment, experiment.conditions.get(name="ground_truth"), "new",
             SimpleUploadedFile("m.csv", b"x"),
         )  # fmt: skip
+
+
+def test_a_phrase_left_unpublished_by_a_lost_worker_is_published_by_a_retry(
+    django_capture_on_commit_callbacks,
+):
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    from evaluation import tasks
+
+    experiment = experiment_with_models(recording=False)
+    jobs = clip_jobs.add_text_phrases(experiment, ["Yes, fine."], render=SMALL)
+    for job in jobs:
+        job.attempt = 1
+        job.save()
+        clip_jobs._render(job)  # rendered; the worker is lost before it publishes
+    ClipJob.objects.update(finished_at=timezone.now() - timedelta(minutes=5))
+    job = ClipJob.objects.first()
+    assert job.status == "rendered" and job.can_retry()
+    with django_capture_on_commit_callbacks(execute=False) as sent:
+        tasks.retry(job)
+    job.refresh_from_db()
+    assert (job.status, job.attempt) == ("rendered", 2) and len(sent) == 1
+    assert clip_jobs.run_job(job.pk, 2) == "published"
+    assert Stimulus.objects.count() == 2
