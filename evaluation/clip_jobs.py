@@ -177,6 +177,12 @@ def add_motion_clip(
             raise JobError(f"phrase {key!r} is new: upload its audio (WAV) with its motion")
         phrase = Phrase.objects.create(experiment=experiment, key=key, text=text or key)
     if audio_file is not None:
+        others = phrase.clip_jobs.exclude(condition=condition).exists() or phrase.stimuli.exists()
+        if phrase.audio and others:
+            raise JobError(
+                f"phrase {key!r} has clips made with its audio already; upload its motion "
+                "without audio, or give the new audio to a new phrase"
+            )
         if phrase.audio:
             old = phrase.audio.name
             transaction.on_commit(lambda: default_storage.delete(old))
