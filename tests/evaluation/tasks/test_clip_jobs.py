@@ -149,3 +149,13 @@ def test_a_phrase_left_unpublished_by_a_lost_worker_is_published_by_a_retry(
     assert (job.status, job.attempt) == ("rendered", 2) and len(sent) == 1
     assert clip_jobs.run_job(job.pk, 2) == "published"
     assert Stimulus.objects.count() == 2
+
+
+def test_a_phrases_audio_does_not_change_under_its_clips():
+    experiment = experiment_with_models()
+    (job, _) = clip_jobs.add_text_phrases(experiment, ["Sure."])
+    with pytest.raises(clip_jobs.JobError, match="has clips made with its audio"):
+        clip_jobs.add_motion_clip(
+            experiment, experiment.conditions.get(name="ground_truth"), job.phrase.key,
+            SimpleUploadedFile("m.csv", b"x"), audio_file=SimpleUploadedFile("a.wav", b"y"),
+        )  # fmt: skip
