@@ -275,7 +275,7 @@ def ensure_simulated(slug: str, count: int) -> None:
     run("manage.py", "simulate_participants", slug, "--n", str(count))
 
 
-def wait_until_up(url: str, timeout_s: float = 30.0) -> None:
+def wait_until_up(url: str, timeout_s: float = 120.0) -> None:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         try:
