@@ -8,7 +8,6 @@ processes (``manage.py db_worker``, one per core); these pages only submit and s
 
 import csv
 import io
-import tempfile
 from pathlib import Path
 
 from django import forms
@@ -122,9 +121,9 @@ class ConditionModelsForm(forms.Form):
             )
 
 
-def _phrases_from_table(table, files) -> list:
-    """The phrases of an uploaded CSV (JobError listing every bad row); files go to a temporary
-    folder that lives as long as the request."""
+def _phrases_from_table(table, files, folder: Path) -> list:
+    """The phrases of an uploaded CSV (JobError listing every bad row); its audio and timings
+    files are copied into ``folder``."""
     by_name = {Path(f.name).name: f for f in files}
     try:
         rows = list(csv.DictReader(io.StringIO(table.read().decode("utf-8-sig"))))
@@ -132,7 +131,6 @@ def _phrases_from_table(table, files) -> list:
         raise clip_jobs.JobError(f"{table.name}: not a UTF-8 CSV ({error})") from None
     if not rows or "text" not in rows[0]:
         raise clip_jobs.JobError(f"{table.name}: needs a header row with a text column")
-    folder = Path(tempfile.mkdtemp(prefix="phrases-"))
     phrases, problems = [], []
     for line, row in enumerate(rows, start=2):
         text, audio, timings = ((row.get(k) or "").strip() for k in ("text", "audio", "timings"))

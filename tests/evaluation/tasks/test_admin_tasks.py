@@ -109,3 +109,29 @@ def test_the_wrong_method_and_a_bad_id(admin_client, experiment):
         == 404
     )
     assert admin_client.post(url("tasks_retry", experiment, 999)).status_code == 404
+
+
+def test_a_csv_gives_phrases_with_and_without_their_own_recording(
+    admin_client, experiment, tmp_path
+):
+    from stimuli.pipeline import speak_phrase
+    from synthesis.words.timing import Word, write_table
+
+    spoken = speak_phrase("Good morning.", tmp_path / "own.wav")
+    write_table(tmp_path / "own.tsv", [Word(*row) for row in spoken.timings])
+    table = b"text,audio,timings\nHello there.,,\nGood morning.,own.wav,own.tsv\n"
+    answer = admin_client.post(
+        url("tasks_text", experiment),
+        {
+            "table": SimpleUploadedFile("p.csv", table),
+            "files": [
+                SimpleUploadedFile("own.wav", (tmp_path / "own.wav").read_bytes()),
+                SimpleUploadedFile("own.tsv", (tmp_path / "own.tsv").read_bytes()),
+            ],
+        },
+    )
+    assert answer.status_code == 302, answer.content.decode()[:2000]
+    own = Phrase.objects.get(text="Good morning.")
+    assert [w for w, _, _ in own.timings] == ["good", "morning"]
+    assert Phrase.objects.filter(text="Hello there.").exists()
+    assert ClipJob.objects.count() == 4
