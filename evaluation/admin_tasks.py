@@ -8,6 +8,7 @@ processes (``manage.py db_worker``, one per core); these pages only submit and s
 
 import csv
 import io
+import tempfile
 from pathlib import Path
 
 from django import forms
@@ -235,12 +236,12 @@ class ClipTasksAdmin:
         if not form.is_valid():
             return self.tasks_view(request, pk, {"text": form})
         phrases = form.cleaned_data["phrases"].splitlines()
+        table, files = form.cleaned_data["table"], form.cleaned_data["files"]
         try:
-            if form.cleaned_data["table"]:
-                phrases += _phrases_from_table(
-                    form.cleaned_data["table"], form.cleaned_data["files"]
-                )
-            jobs = clip_jobs.add_text_phrases(experiment, phrases, render=render_settings())
+            with tempfile.TemporaryDirectory(prefix="phrases-") as folder:
+                if table:
+                    phrases += _phrases_from_table(table, files, Path(folder))
+                jobs = clip_jobs.add_text_phrases(experiment, phrases, render=render_settings())
         except clip_jobs.JobError as error:
             form.add_error(None, str(error))
             return self.tasks_view(request, pk, {"text": form})
