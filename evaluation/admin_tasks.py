@@ -219,7 +219,9 @@ class ClipTasksAdmin:
             "opts": self.model._meta,
             "jobs": jobs,
             "working": any(j.status in ("queued", "running", "rendered") for j in jobs),
-            "counts": {s.label: sum(j.status == s for j in jobs) for s in ClipJob.Status},
+            "counts": " · ".join(
+                f"{s.label}: {n}" for s in ClipJob.Status if (n := sum(j.status == s for j in jobs))
+            ),
             "text_form": given.get("text") or TextPhrasesForm(),
             "motion_form": given.get("motion") or MotionForm(experiment=experiment),
             "models_form": given.get("models") or ConditionModelsForm(experiment=experiment),

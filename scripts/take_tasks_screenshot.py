@@ -3,7 +3,7 @@
 Usage: ``python -m scripts.take_tasks_screenshot BASE_URL SLUG --password PW --out docs/``
 against a running ``make demo`` (user ``admin``; its password is in var/demo/admin-password.txt).
 It submits two phrases as text, so that the list shows tasks queued and rendering beside the
-study's finished ones, and saves the page a few seconds later.
+study's finished ones, and saves the page once two of them are rendering.
 """
 
 import argparse
@@ -25,12 +25,15 @@ def take(base_url: str, slug: str, password: str, out: Path, chromium: str) -> P
         page.get_by_label("Password").fill(password)
         page.get_by_role("button", name="Log in").click()
         page.goto(f"{base_url.rstrip('/')}/admin/evaluation/experiment/?q={slug}")
-        page.locator("#result_list a").first.click()
+        page.locator("#result_list tbody th a").first.click()
         page.get_by_role("link", name="Make clips from text or motion files").click()
         page.get_by_label("Phrases").fill("Yes, I think that works.\nNo, not on a Sunday.")
         page.get_by_role("button", name="Make clips from text").click()
-        page.wait_for_timeout(6000)
-        page.reload()
+        for _ in range(60):  # until both workers render (they start in seconds, or minutes)
+            if page.locator('tr[data-status="running"]').count() >= 2:
+                break
+            page.wait_for_timeout(1500)
+            page.reload()
         path = out / "tasks.png"
         page.screenshot(path=str(path))
         browser.close()
