@@ -41,7 +41,8 @@ def test_an_admin_makes_clips_from_text_and_a_participant_sees_them(
     expect(page.get_by_text("4 clip tasks queued.")).to_be_visible()
     rows = page.locator("#clip-tasks tbody tr")
     expect(rows).to_have_count(4)
-    expect(rows.first).to_contain_text("Yes, I think so.")
+    expect(rows.first).to_contain_text("No, not today.")  # the newest phrase first
+    expect(rows.last).to_contain_text("Yes, I think so.")
 
     # The page reloads itself every 3 s while tasks run; expect() retries across the reloads.
     expect(page.locator('#clip-tasks tr[data-status="done"]')).to_have_count(4, timeout=240_000)
