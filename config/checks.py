@@ -33,11 +33,22 @@ def https_cookies_in_production(app_configs, **kwargs):
     ]
 
 
+NOT_SHARED_CACHES = (
+    "django.core.cache.backends.locmem.LocMemCache",
+    "django.core.cache.backends.dummy.DummyCache",
+    "django.core.cache.backends.filebased.FileBasedCache",
+)
+
+
+def _redis_backends() -> list[str]:
+    backends = getattr(settings, "TASKS", {}).values()
+    return [b["BACKEND"] for b in backends if "redis" in b["BACKEND"].lower() or
+            "_rq" in b["BACKEND"].lower()]  # fmt: skip
+
+
 @register()
 def redis_task_backend_has_a_url(app_configs, **kwargs):
-    backends = getattr(settings, "TASKS", {}).values()
-    redis = [b["BACKEND"] for b in backends if "redis" in b["BACKEND"].lower() or
-             "_rq" in b["BACKEND"].lower()]  # fmt: skip
+    redis = _redis_backends()
     if not redis:
         return []
     queues = getattr(settings, "RQ_QUEUES", {}) or {}
@@ -51,6 +62,41 @@ def redis_task_backend_has_a_url(app_configs, **kwargs):
             hint="Set REDIS_URL (or RQ_QUEUES with a URL), e.g. redis://127.0.0.1:6379/0, or "
             "TASKS_BACKEND=django_tasks_db.DatabaseBackend for the database queue.",
             id="headmotion.E002",
+        )
+    ]
+
+
+@register()
+def rate_limits_counted_in_a_shared_cache(app_configs, **kwargs):
+    if settings.PARTICIPANT_RATE_LIMIT is None and settings.ENTRY_RATE_LIMIT is None:
+        return []
+    backend = settings.CACHES[settings.RATELIMIT_USE_CACHE]["BACKEND"]
+    if backend not in NOT_SHARED_CACHES:
+        return []
+    return [
+        Error(
+            f"The participant rate limits count in {backend}, which the gunicorn workers do not "
+            "share (or which counts nothing): each worker would allow the whole limit.",
+            hint="Leave CACHES as config.settings sets it (Redis with REDIS_URL, else the "
+            "database), or set HEADMOTION_PARTICIPANT_RATE_LIMIT=off and "
+            "HEADMOTION_ENTRY_RATE_LIMIT=off.",
+            id="headmotion.E005",
+        )
+    ]
+
+
+@register()
+def task_workers_elsewhere_share_the_media(app_configs, **kwargs):
+    if not _redis_backends() or getattr(settings, "MEDIA_STORAGE", "local") != "local":
+        return []
+    return [
+        Warning(
+            "Tasks go to Redis workers, which may run on other machines, but media are stored "
+            f"in a local folder ({settings.MEDIA_ROOT}): clips a worker renders there are not "
+            "seen by web servers on other machines.",
+            hint="Set HEADMOTION_MEDIA_STORAGE=s3 (and HEADMOTION_S3_BUCKET), or make "
+            "HEADMOTION_MEDIA_ROOT a folder that every machine mounts.",
+            id="headmotion.W003",
         )
     ]
 

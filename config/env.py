@@ -1,6 +1,7 @@
 """Typed readers for settings that come from the environment; a bad value fails loudly."""
 
 import os
+import re
 
 from django.core.exceptions import ImproperlyConfigured
 
@@ -49,3 +50,19 @@ def env_list(name: str, default: list[str]) -> list[str]:
     if raw is None or raw == "":
         return default
     return [item.strip() for item in raw.split(",") if item.strip()]
+
+
+RATE_PATTERN = re.compile(r"^[1-9]\d*/(?:[1-9]\d*)?[smhd]$")
+
+
+def env_rate(name: str, default: str) -> str | None:
+    """A request rate as django-ratelimit reads it (``600/m``: 600 a minute; ``100/5m``: 100 in
+    five minutes; units s, m, h, d), or None for ``off``."""
+    raw = (os.environ.get(name) or default).strip().lower()
+    if raw == "off":
+        return None
+    if not RATE_PATTERN.match(raw):
+        raise ImproperlyConfigured(
+            f"{name} must be a rate such as 600/m or 100/5m (units s, m, h, d) or off, got {raw!r}."
+        )
+    return raw

@@ -8,7 +8,7 @@ from csp.constants import NONE, SELF
 
 from django.core.exceptions import ImproperlyConfigured
 
-from config.env import env_bool, env_choice, env_int, env_list, env_str
+from config.env import env_bool, env_choice, env_int, env_list, env_rate, env_str
 from synthesis import paths
 
 BASE_DIR = Path(__file__).resolve().parent.parent
@@ -45,6 +45,9 @@ INSTALLED_APPS = [
     "csp",
     "django_tasks",
     "django_tasks_db",
+    "django_rq",  # manage.py rqworker, for the Redis task queue (TASKS_BACKEND)
+    "django_tasks_rq",
+    "django_ratelimit",  # its own checks of the cache (see SILENCED_SYSTEM_CHECKS)
     "evaluation",
     "config.apps.DeploymentConfig",  # the settings' own system checks (config/checks.py)
     "axes",  # admin login throttling
@@ -119,9 +122,12 @@ AXES_FAILURE_LIMIT = env_int("AXES_FAILURE_LIMIT", 5, minimum=1)
 AXES_COOLOFF_TIME = timedelta(minutes=env_int("AXES_COOLOFF_MINUTES", 15, minimum=1))
 AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]
 AXES_RESET_ON_SUCCESS = True
-if env_bool("DJANGO_BEHIND_PROXY", False):  # the client's address from the proxy's header
+BEHIND_PROXY = env_bool("DJANGO_BEHIND_PROXY", False)
+if BEHIND_PROXY:  # the client's address from the proxy's header
     AXES_IPWARE_PROXY_COUNT = 1
     AXES_IPWARE_META_PRECEDENCE_ORDER = ["HTTP_X_FORWARDED_FOR", "REMOTE_ADDR"]
+    # The participants' rate limits too: the address the proxy appended (evaluation.ratelimits)
+    RATELIMIT_IP_META_KEY = "evaluation.ratelimits.address_behind_proxy"
 
 AUTH_PASSWORD_VALIDATORS = [
     {"NAME": "django.contrib.auth.password_validation.MinimumLengthValidator"},
@@ -139,12 +145,80 @@ STATIC_ROOT = VAR_DIR / "staticfiles"
 MEDIA_URL = "media/"
 MEDIA_ROOT = Path(env_str("HEADMOTION_MEDIA_ROOT", str(VAR_DIR / "media")))
 
-# Background jobs (rendering, synthesis): the django-tasks backport with a database queue.
+# Media (clips, posters, attention checks, phrase audio) go through Django's storage API: a
+# folder (MEDIA_ROOT) by default, S3-compatible object storage with HEADMOTION_MEDIA_STORAGE=s3.
+# Either way the survey serves them itself, under their tokens, with byte ranges
+# (evaluation.views.stimulus_media): the bucket stays private and no browser sees its address.
+MEDIA_STORAGE = env_choice("HEADMOTION_MEDIA_STORAGE", ("local", "s3"), "local")
+if MEDIA_STORAGE == "s3":
+    _MEDIA_BACKEND = {
+        "BACKEND": "storages.backends.s3.S3Storage",
+        "OPTIONS": {
+            "bucket_name": env_str("HEADMOTION_S3_BUCKET"),  # no default: the error names it
+            "endpoint_url": env_str("HEADMOTION_S3_ENDPOINT_URL", "") or None,  # MinIO, Ceph ...
+            "region_name": env_str("HEADMOTION_S3_REGION", "") or None,
+            "location": env_str("HEADMOTION_S3_PREFIX", ""),  # a key prefix inside the bucket
+            "addressing_style": env_str("HEADMOTION_S3_ADDRESSING_STYLE", "") or None,
+            "default_acl": None,  # objects stay private, as the bucket's policy says
+            "file_overwrite": False,  # a name already taken gets a new one, as in a folder
+        },
+    }  # credentials: boto3's own chain (AWS_ACCESS_KEY_ID/AWS_SECRET_ACCESS_KEY, a role ...)
+else:
+    _MEDIA_BACKEND = {"BACKEND": "django.core.files.storage.FileSystemStorage"}
+STORAGES = {
+    "default": _MEDIA_BACKEND,
+    "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
+}
+
+# Redis, when several machines share the work: the task queue (django-tasks-rq) and the cache
+# that counts the participants' request rates. Unset: the database does both.
+REDIS_URL = env_str("REDIS_URL", "")
+
+# Background jobs (rendering, synthesis): the django-tasks backport, on the database queue
+# (django-tasks-db, one machine) or on Redis through RQ (TASKS_BACKEND=django_tasks_rq.RQBackend,
+# REDIS_URL; workers: manage.py rqworker --job-class django_tasks_rq.Job QUEUE ...).
+TASK_QUEUES = env_list("HEADMOTION_TASK_QUEUES", ["default"])
 TASKS = {
     "default": {
         "BACKEND": env_str("TASKS_BACKEND", "django_tasks_db.DatabaseBackend"),
+        "QUEUES": TASK_QUEUES,
     }
 }
+if REDIS_URL:
+    RQ_QUEUES = {name: {"URL": REDIS_URL} for name in TASK_QUEUES}
+
+# The cache: shared by every gunicorn worker and machine, since it holds the rate-limit counts.
+# Redis when REDIS_URL is set (atomic counts); otherwise a table in the database, made by
+# `manage.py createcachetable` (and by every `migrate`: config.apps), large enough to hold a
+# count per participant without culling.
+if REDIS_URL:
+    CACHES = {
+        "default": {
+            "BACKEND": "django.core.cache.backends.redis.RedisCache",
+            "LOCATION": REDIS_URL,
+            "KEY_PREFIX": "headmotion",
+        }
+    }
+else:
+    CACHES = {
+        "default": {
+            "BACKEND": "django.core.cache.backends.db.DatabaseCache",
+            "LOCATION": "headmotion_cache",
+            "OPTIONS": {"MAX_ENTRIES": 200_000},
+        }
+    }
+
+# Participant rate limits (django-ratelimit; evaluation.ratelimits, README: Limits). Per
+# participant: every request under /p/<code>/ and the media a browser session fetches. Per
+# address: the consent page, the one way in before a participant exists, generous for a lab or
+# a NAT that puts many participants behind one address. "off" switches a limit off.
+PARTICIPANT_RATE_LIMIT = env_rate("HEADMOTION_PARTICIPANT_RATE_LIMIT", "600/m")
+ENTRY_RATE_LIMIT = env_rate("HEADMOTION_ENTRY_RATE_LIMIT", "300/m")
+RATELIMIT_USE_CACHE = "default"
+# django-ratelimit knows the django-redis package, not Django's own RedisCache (whose counts are
+# atomic too: Redis INCR), and flags the database cache's counts as not atomic (two requests at
+# the same moment can count once). config.checks has the project's own checks for both.
+SILENCED_SYSTEM_CHECKS = ["django_ratelimit.W001", "django_ratelimit.E003"]
 
 # Request limits (README: Configuration). A phrase page with 26 clips posts 27 fields (score_A
 # to score_Z and the form token) in under 1 KiB; a clip report 4 fields. Bodies over the size
@@ -203,7 +277,7 @@ CONTENT_SECURITY_POLICY = {
 
 if PRODUCTION:
     SECURE_SSL_REDIRECT = env_bool("DJANGO_SECURE_SSL_REDIRECT", True)
-    if env_bool("DJANGO_BEHIND_PROXY", False):  # a TLS-terminating proxy in front of gunicorn
+    if BEHIND_PROXY:  # a TLS-terminating proxy in front of gunicorn
         SECURE_PROXY_SSL_HEADER = ("HTTP_X_FORWARDED_PROTO", "https")
     SESSION_COOKIE_SECURE = True
     CSRF_COOKIE_SECURE = True

@@ -1,14 +1,23 @@
-"""HTTP Range requests (RFC 9110, single byte ranges) for serving media files.
+"""HTTP Range requests (RFC 9110, single byte ranges) for serving media files, from a folder or
+from S3-compatible object storage.
 
 Chromium seeks in video with ``Range: bytes=START-`` requests and expects 206 answers.
 """
 
+import functools
+import logging
+import os
 import re
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 RANGE_PATTERN = re.compile(r"^bytes=(\d*)-(\d*)$")
 # Positions of more digits than this exceed any file (10**18 bytes is an exabyte); they are not
 # converted (``int()`` refuses strings of over 4,300 digits) but taken as "past the end".
 MAX_DIGITS = 18
+CHUNK_BYTES = 64 * 1024
+
+log = logging.getLogger("evaluation.media")
 
 
 class UnsatisfiableRange(ValueError):
@@ -45,13 +54,74 @@ def _position(digits: str) -> int | None:
     return 10**MAX_DIGITS if len(significant) > MAX_DIGITS else int(significant)
 
 
-def read_chunks(path, first: int, last: int, chunk_size: int = 64 * 1024):
+def read_chunks(path, first: int, last: int, chunk_size: int = CHUNK_BYTES):
     """Yield the bytes ``first..last`` (inclusive) of the file at ``path``, in chunks."""
     with open(path, "rb") as handle:
         handle.seek(first)
         remaining = last - first + 1
         while remaining > 0:
             chunk = handle.read(min(chunk_size, remaining))
+            if not chunk:
+                return
+            remaining -= len(chunk)
+            yield chunk
+
+
+@dataclass(frozen=True)
+class StoredMedia:
+    """A stored file's size in bytes, and ``chunks(first, last)``: its bytes ``first..last``
+    (inclusive) as an iterator of chunks."""
+
+    size: int
+    chunks: Callable[[int, int], Iterator[bytes]]
+
+
+def open_stored(field_file) -> StoredMedia | None:
+    """The size and a byte-range reader of a model's stored file, through its storage.
+
+    A folder (``FileSystemStorage``) is read at its path. S3-compatible storage
+    (django-storages' ``S3Storage``) costs one HEAD for the size and one ranged GET for the bytes,
+    streamed as they come, never the whole object for a range. Any other storage is read through
+    ``open``, ``seek`` and ``read``. None (and a log line) when the file is missing from storage.
+    """
+    storage, name = field_file.storage, field_file.name
+    try:
+        path = storage.path(name)
+    except NotImplementedError:  # not a folder
+        path = None
+    try:
+        if path is not None:
+            return StoredMedia(os.stat(path).st_size, functools.partial(read_chunks, path))
+        handle = storage.open(name, "rb")
+    except FileNotFoundError:
+        log.error("stored file missing: %s", name)
+        return None
+    remote = getattr(handle, "obj", None)  # S3File: the boto3 object, loaded by a HEAD
+    if remote is not None and hasattr(remote, "get"):
+        return StoredMedia(remote.content_length, functools.partial(_object_range, remote))
+    return StoredMedia(handle.size, functools.partial(_handle_range, handle))
+
+
+def _object_range(remote, first: int, last: int) -> Iterator[bytes]:
+    """Bytes ``first..last`` of an S3 object: asked for at once (so a failure is the view's), then
+    streamed in chunks."""
+    body = remote.get(Range=f"bytes={first}-{last}")["Body"]
+
+    def stream():
+        try:
+            yield from body.iter_chunks(CHUNK_BYTES)
+        finally:
+            body.close()
+
+    return stream()
+
+
+def _handle_range(handle, first: int, last: int) -> Iterator[bytes]:
+    with handle:
+        handle.seek(first)
+        remaining = last - first + 1
+        while remaining > 0:
+            chunk = handle.read(min(CHUNK_BYTES, remaining))
             if not chunk:
                 return
             remaining -= len(chunk)

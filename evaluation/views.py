@@ -33,7 +33,8 @@ from evaluation.access import (
 )
 from evaluation.forms import ClipEventForm, ConsentForm, PageRatingForm, duplicated_fields
 from evaluation.models import PageView, Participant
-from evaluation.ranges import UnsatisfiableRange, parse_range, read_chunks
+from evaluation.ranges import UnsatisfiableRange, open_stored, parse_range
+from evaluation.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
 MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
@@ -46,6 +47,7 @@ def home(request):
     return render(request, "evaluation/home.html")
 
 
+@limited("entry")
 @require_http_methods(["GET", "POST"])
 def entry(request, code):
     """``/s/<experiment code>/``: the consent page; agreeing enrols a participant."""
@@ -71,6 +73,7 @@ def entry(request, code):
     return render(request, "evaluation/consent.html", {"experiment": experiment, "form": form})
 
 
+@limited("participant")
 @require_GET
 def participant_home(request, code):
     """``/p/<participant code>/``: whatever comes next (instructions, a phrase page, the end)."""
@@ -88,6 +91,7 @@ def participant_home(request, code):
     return _phrase_page(request, participant, position)
 
 
+@limited("participant")
 @require_POST
 def start(request, code):
     """Instructions read: go on to the first phrase."""
@@ -98,6 +102,7 @@ def start(request, code):
     return redirect(participant)
 
 
+@limited("participant")
 @require_POST
 def submit_page(request, code, position):
     """Store the ratings of page ``position``; a second submit of a page changes nothing."""
@@ -128,6 +133,7 @@ def submit_page(request, code, position):
     return redirect(participant)
 
 
+@limited("participant")
 @require_POST
 def clip_event(request, code, position, letter):
     """What the page's script reports of clip ``letter`` on page ``position``: a play's start or
@@ -150,6 +156,7 @@ def clip_event(request, code, position, letter):
 
 
 @csp_exempt()  # a video or image, not a document: a policy header would only add a header
+@limited("media")
 @require_safe
 def stimulus_media(request, token, kind):
     """A stimulus's video or poster, with byte ranges and only neutral headers (no file name)."""
@@ -157,8 +164,10 @@ def stimulus_media(request, token, kind):
     stored = stimulus.media_file(kind)
     if stored is None:
         return HttpResponse("No such media.", status=404, content_type="text/plain")
-    path, size = stored.path, stored.size
-    content_type = MEDIA_TYPES[kind]
+    media = open_stored(stored)
+    if media is None:  # in the database, not in storage: logged by open_stored
+        return HttpResponse("No such media.", status=404, content_type="text/plain")
+    size, content_type = media.size, MEDIA_TYPES[kind]
     try:
         byte_range = parse_range(request.headers.get("Range"), size)
     except UnsatisfiableRange:
@@ -166,7 +175,7 @@ def stimulus_media(request, token, kind):
         response["Content-Range"] = f"bytes */{size}"
         return response
     first, last = byte_range or (0, size - 1)
-    response = StreamingHttpResponse(read_chunks(path, first, last), content_type=content_type)
+    response = StreamingHttpResponse(media.chunks(first, last), content_type=content_type)
     if byte_range:
         response.status_code = 206
         response["Content-Range"] = f"bytes {first}-{last}/{size}"

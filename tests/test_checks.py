@@ -12,6 +12,11 @@ PRODUCTION = {"PRODUCTION": True, "SESSION_COOKIE_SECURE": True, "CSRF_COOKIE_SE
 POSTGRES = {"default": {"ENGINE": "django.db.backends.postgresql", "NAME": "x"}}
 SQLITE = {"default": {"ENGINE": "django.db.backends.sqlite3", "NAME": "x"}}
 RQ = {"default": {"BACKEND": "django_tasks_rq.RQBackend"}}
+LOCMEM = {"default": {"BACKEND": "django.core.cache.backends.locmem.LocMemCache"}}
+DB_CACHE = {"default": {"BACKEND": "django.core.cache.backends.db.DatabaseCache", "LOCATION": "t"}}
+REDIS_CACHE = {
+    "default": {"BACKEND": "django.core.cache.backends.redis.RedisCache", "LOCATION": "redis://x"}
+}
 
 
 def ids(check) -> list[str]:
@@ -76,6 +81,30 @@ def ids(check) -> list[str]:
             {**PRODUCTION, "DATABASES": SQLITE},
             {**PRODUCTION, "DATABASES": POSTGRES},
             "headmotion.W002",
+        ),
+        (
+            deployment.rate_limits_counted_in_a_shared_cache,
+            {"CACHES": LOCMEM},
+            {"CACHES": DB_CACHE},
+            "headmotion.E005",
+        ),
+        (
+            deployment.rate_limits_counted_in_a_shared_cache,
+            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": "600/m"},
+            {"CACHES": REDIS_CACHE},
+            "headmotion.E005",
+        ),
+        (
+            deployment.rate_limits_counted_in_a_shared_cache,
+            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": None, "ENTRY_RATE_LIMIT": "1/s"},
+            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": None, "ENTRY_RATE_LIMIT": None},
+            "headmotion.E005",
+        ),
+        (
+            deployment.task_workers_elsewhere_share_the_media,
+            {"TASKS": RQ, "MEDIA_STORAGE": "local"},
+            {"TASKS": RQ, "MEDIA_STORAGE": "s3"},
+            "headmotion.W003",
         ),
     ],
 )
