@@ -177,14 +177,15 @@ REDIS_URL = env_str("REDIS_URL", "")
 # Background jobs (rendering, synthesis): the django-tasks backport, on the database queue
 # (django-tasks-db, one machine) or on Redis through RQ (TASKS_BACKEND=django_tasks_rq.RQBackend,
 # REDIS_URL; workers: manage.py rqworker --job-class django_tasks_rq.Job QUEUE ...).
-TASK_QUEUES = env_list("HEADMOTION_TASK_QUEUES", ["default"])
+# "default" is always one: a task is checked against the queue it was defined with, "default"
+TASK_QUEUES = sorted({"default", *env_list("HEADMOTION_TASK_QUEUES", [])})
 TASKS = {
     "default": {
         "BACKEND": env_str("TASKS_BACKEND", "django_tasks_db.DatabaseBackend"),
         "QUEUES": TASK_QUEUES,
     }
 }
-if REDIS_URL:
+if REDIS_URL:  # django-tasks-rq also looks results up through the "default" queue's connection
     RQ_QUEUES = {name: {"URL": REDIS_URL} for name in TASK_QUEUES}
 
 # The cache: shared by every gunicorn worker and machine, since it holds the rate-limit counts.
