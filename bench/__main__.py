@@ -3,7 +3,12 @@
 import runpy
 import sys
 
-BENCHMARKS = ("bench.bench_features", "bench.bench_models", "bench.bench_render")
+BENCHMARKS = (
+    "bench.bench_features",
+    "bench.bench_models",
+    "bench.bench_render",
+    "bench.bench_ratelimit",
+)
 
 for name in BENCHMARKS:
     print(f"\n=== {name} ===", flush=True)

@@ -1,4 +1,4 @@
-from django.apps import AppConfig
+from django.apps import AppConfig, apps
 from django.db.models.signals import post_migrate
 
 
@@ -12,7 +12,9 @@ class DeploymentConfig(AppConfig):
     def ready(self):
         from config import checks  # noqa: F401  (registers the checks)
 
-        post_migrate.connect(create_cache_table, sender=self)
+        # post_migrate is sent for apps with models only, and this one has none: hang it on the
+        # sessions app, which is always installed.
+        post_migrate.connect(create_cache_table, sender=apps.get_app_config("sessions"))
 
 
 def create_cache_table(sender, using="default", verbosity=1, **kwargs):

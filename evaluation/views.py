@@ -159,7 +159,8 @@ def clip_event(request, code, position, letter):
 @limited("media")
 @require_safe
 def stimulus_media(request, token, kind):
-    """A stimulus's video or poster, with byte ranges and only neutral headers (no file name)."""
+    """A stimulus's video or poster, with byte ranges and only neutral headers (no file name),
+    from whatever storage holds it (a folder, or S3 streamed through here: README, Deployment)."""
     stimulus = stimulus_for_media(token, request.user)
     stored = stimulus.media_file(kind)
     if stored is None:
