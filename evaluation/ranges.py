@@ -24,6 +24,10 @@ class UnsatisfiableRange(ValueError):
     """A Range header that selects no byte of the file (answer 416)."""
 
 
+class StorageUnavailable(Exception):
+    """The media storage did not answer (an object store that is down or unreachable: 503)."""
+
+
 def parse_range(header: str | None, size: int) -> tuple[int, int] | None:
     """``(first, last)`` byte positions (inclusive) a ``Range`` header asks for, or None for all.
 
@@ -82,7 +86,8 @@ def open_stored(field_file) -> StoredMedia | None:
     A folder (``FileSystemStorage``) is read at its path. S3-compatible storage
     (django-storages' ``S3Storage``) costs one HEAD for the size and one ranged GET for the bytes,
     streamed as they come, never the whole object for a range. Any other storage is read through
-    ``open``, ``seek`` and ``read``. None (and a log line) when the file is missing from storage.
+    ``open``, ``seek`` and ``read``. None (and a log line) when the file is missing from storage;
+    StorageUnavailable (logged) when the storage fails otherwise.
     """
     storage, name = field_file.storage, field_file.name
     try:
@@ -96,6 +101,9 @@ def open_stored(field_file) -> StoredMedia | None:
     except FileNotFoundError:
         log.error("stored file missing: %s", name)
         return None
+    except Exception as error:  # boto3's errors and the like: any storage's failure but absence
+        log.exception("media storage failed for %s", name)
+        raise StorageUnavailable(name) from error
     remote = getattr(handle, "obj", None)  # S3File: the boto3 object, loaded by a HEAD
     if remote is not None and hasattr(remote, "get"):
         return StoredMedia(remote.content_length, functools.partial(_object_range, remote))

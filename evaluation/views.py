@@ -33,7 +33,7 @@ from evaluation.access import (
 )
 from evaluation.forms import ClipEventForm, ConsentForm, PageRatingForm, duplicated_fields
 from evaluation.models import PageView, Participant
-from evaluation.ranges import UnsatisfiableRange, open_stored, parse_range
+from evaluation.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
 from evaluation.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
@@ -165,7 +165,12 @@ def stimulus_media(request, token, kind):
     stored = stimulus.media_file(kind)
     if stored is None:
         return HttpResponse("No such media.", status=404, content_type="text/plain")
-    media = open_stored(stored)
+    try:
+        media = open_stored(stored)
+    except StorageUnavailable:  # logged by open_stored
+        response = HttpResponse("Media storage unavailable.", status=503, content_type="text/plain")
+        response["Retry-After"] = "30"
+        return response
     if media is None:  # in the database, not in storage: logged by open_stored
         return HttpResponse("No such media.", status=404, content_type="text/plain")
     size, content_type = media.size, MEDIA_TYPES[kind]

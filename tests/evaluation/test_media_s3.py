@@ -12,6 +12,7 @@ from pathlib import Path
 
 import boto3
 import pytest
+from botocore.config import Config
 
 from django.core.management import call_command
 
@@ -184,3 +185,20 @@ def test_replacing_an_experiment_deletes_its_old_objects(
         call_command("import_experiment", str(manifest), "--replace", stdout=StringIO())
     after = set(stored_objects(client, name))
     assert after and not (before & after)
+
+
+def test_a_storage_that_does_not_answer_is_503_and_logged(client, imported, settings, caplog):
+    stimulus = Stimulus.objects.filter(phrase__experiment=imported).first()
+    options = settings.STORAGES["default"]["OPTIONS"]
+    unreachable = {
+        **options,
+        "endpoint_url": f"http://127.0.0.1:{free_port()}",  # nothing listens there
+        "client_config": Config(retries={"max_attempts": 1}, connect_timeout=2),
+    }
+    settings.STORAGES = {
+        **settings.STORAGES,
+        "default": {**settings.STORAGES["default"], "OPTIONS": unreachable},
+    }
+    response = client.get(f"/m/{stimulus.token}.mp4")
+    assert response.status_code == 503 and response["Retry-After"] == "30"
+    assert "media storage failed" in caplog.text
