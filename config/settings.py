@@ -185,8 +185,9 @@ TASKS = {
         "QUEUES": TASK_QUEUES,
     }
 }
-if REDIS_URL:  # django-tasks-rq also looks results up through the "default" queue's connection
-    RQ_QUEUES = {name: {"URL": REDIS_URL} for name in TASK_QUEUES}
+# django-tasks-rq also looks results up through the "default" queue's connection. Without
+# REDIS_URL none: the RQ backend then fails its checks (headmotion.E002 says what to set).
+RQ_QUEUES = {name: {"URL": REDIS_URL} for name in TASK_QUEUES} if REDIS_URL else {}
 
 # The cache: shared by every gunicorn worker and machine, since it holds the rate-limit counts.
 # Redis when REDIS_URL is set (atomic counts); otherwise a table in the database, made by

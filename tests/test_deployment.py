@@ -65,3 +65,35 @@ def test_every_page_carries_the_content_security_policy(client, db):
     policy = client.get("/")["Content-Security-Policy"]
     assert "script-src 'self'" in policy and "frame-ancestors 'none'" in policy
     assert "unsafe-inline" not in policy
+
+
+def test_check_deploy_passes_with_redis_tasks_and_s3_media():
+    result = manage(
+        "check", "--deploy", "--fail-level", "WARNING",
+        DJANGO_SECRET_KEY=SECRET, DJANGO_ALLOWED_HOSTS="survey.example.org",
+        DATABASE_URL=POSTGRES, REDIS_URL="redis://127.0.0.1:5998/0",
+        TASKS_BACKEND="django_tasks_rq.RQBackend", HEADMOTION_MEDIA_STORAGE="s3",
+        HEADMOTION_S3_BUCKET="survey-media",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "no issues" in result.stdout
+
+
+def test_the_redis_task_queue_without_a_redis_address_is_an_error_that_says_what_to_set():
+    result = manage(
+        "check", "--deploy",
+        DJANGO_SECRET_KEY=SECRET, DJANGO_ALLOWED_HOSTS="survey.example.org",
+        DATABASE_URL=POSTGRES, REDIS_URL="", TASKS_BACKEND="django_tasks_rq.RQBackend",
+    )  # fmt: skip
+    assert result.returncode != 0
+    assert "headmotion.E002" in result.stderr and "Set REDIS_URL" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_s3_media_without_a_bucket_refuses_to_start_and_names_the_variable():
+    result = manage(
+        "check",
+        DJANGO_SECRET_KEY=SECRET, DJANGO_ALLOWED_HOSTS="survey.example.org",
+        DATABASE_URL=POSTGRES, HEADMOTION_MEDIA_STORAGE="s3",
+    )  # fmt: skip
+    assert result.returncode != 0 and "HEADMOTION_S3_BUCKET" in result.stderr
