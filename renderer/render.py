@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from renderer.head import HeadModel, build_head
+from renderer.head import SKIN_RGB, HeadModel, build_head
+from renderer.mesh import HeadMesh
 from renderer.video import EncodeSettings
 from synthesis.motion.maths import euler_to_matrix
 
@@ -226,23 +227,71 @@ def _mesh(parts, roughness: float) -> "pyrender.Mesh":
     return pyrender.Mesh(primitives=[primitive])
 
 
-def build_scene(settings: RenderSettings, head: HeadModel):
+def _custom_mesh(head: HeadMesh, roughness: float) -> "pyrender.Mesh":
+    """One pyrender mesh of the researcher's meshes, one primitive each, drawn opaque (a head
+    has no see-through parts, and pyrender's default blending would sort them). Meshes that
+    bring a material (a colour or a texture) keep it; those with vertex colours or none get the
+    built-in head's matte skin material, the latter in its skin colour."""
+    mesh = pyrender.Mesh.from_trimesh(list(head.meshes), smooth=True)
+    for source, primitive in zip(head.meshes, mesh.primitives, strict=True):
+        material = primitive.material
+        material.alphaMode = "OPAQUE"
+        if source.visual.kind != "texture":
+            material.metallicFactor = 0.0
+            material.roughnessFactor = float(roughness)
+            if source.visual.kind is None:
+                material.baseColorFactor = [*SKIN_RGB, 1.0]
+    return mesh
+
+
+# A custom head fills this share of the frame's height (or width) at rest, leaving room to turn.
+FRAME_FILL = 0.8
+
+
+def _framing_camera(settings: RenderSettings, head: HeadMesh):
+    """A camera on the +z axis looking straight at the centre of ``head``'s bounds, far enough
+    away that the bounds fill :data:`FRAME_FILL` of the frame. Returns ``(camera, pose)``."""
+    low, high = head.bounds_m
+    center = (low + high) / 2
+    half_extent_m = max(high[0] - low[0], high[1] - low[1]) / 2 / FRAME_FILL
+    eye_z = high[2] + half_extent_m / np.tan(np.radians(settings.camera_yfov_deg) / 2)
+    reach_m = head.radius_m  # no vertex comes closer to the camera than eye_z - reach_m
+    camera = pyrender.PerspectiveCamera(
+        yfov=np.radians(settings.camera_yfov_deg),
+        znear=max(eye_z - reach_m, 1e-3 * eye_z) / 2,
+        zfar=2 * (eye_z + reach_m),
+        aspectRatio=1.0,
+    )
+    return camera, _look_at((center[0], center[1], eye_z), center)
+
+
+def build_scene(settings: RenderSettings, head: HeadModel | HeadMesh):
     """The scene for a clip: head and neck at rest, camera, three lights, ambient light.
 
-    Returns ``(scene, head_node, neck_node)``; a frame only changes the two nodes' poses.
+    The built-in head (a :class:`HeadModel`) is seen by the camera of ``settings``; a
+    researcher's :class:`HeadMesh` is framed from its bounds (:func:`_framing_camera`), and its
+    neck node is empty (the whole mesh turns). Returns ``(scene, head_node, neck_node)``; a frame
+    only changes the two nodes' poses.
     """
     ambient = settings.ambient_intensity
     scene = pyrender.Scene(
         bg_color=[*map(float, settings.background_rgb), 1.0],
         ambient_light=[float(ambient)] * 3,
     )
-    head_node = scene.add(_mesh(head.head_parts, settings.skin_roughness), name="head")
-    neck_node = scene.add(_mesh([head.neck], settings.skin_roughness), name="neck")
-    camera = pyrender.PerspectiveCamera(
-        yfov=np.radians(settings.camera_yfov_deg), znear=0.05, zfar=10.0, aspectRatio=1.0
-    )
-    eye = (0.0, settings.camera_height_m, settings.camera_distance_m)
-    scene.add(camera, pose=_look_at(eye, (0.0, settings.look_at_height_m, 0.0)))
+    if isinstance(head, HeadMesh):
+        head_node = scene.add(_custom_mesh(head, settings.skin_roughness), name="head")
+        neck_node = pyrender.Node(name="neck")  # empty: the frame's neck pose moves nothing
+        scene.add_node(neck_node)
+        camera, camera_pose = _framing_camera(settings, head)
+    else:
+        head_node = scene.add(_mesh(head.head_parts, settings.skin_roughness), name="head")
+        neck_node = scene.add(_mesh([head.neck], settings.skin_roughness), name="neck")
+        camera = pyrender.PerspectiveCamera(
+            yfov=np.radians(settings.camera_yfov_deg), znear=0.05, zfar=10.0, aspectRatio=1.0
+        )
+        eye = (0.0, settings.camera_height_m, settings.camera_distance_m)
+        camera_pose = _look_at(eye, (0.0, settings.look_at_height_m, 0.0))
+    scene.add(camera, pose=camera_pose)
     for direction, intensity in (
         ((0.55, -0.45, -0.70), settings.key_light_intensity),  # from upper left front
         ((-0.80, -0.10, -0.55), settings.fill_light_intensity),  # from the right
@@ -256,13 +305,15 @@ def build_scene(settings: RenderSettings, head: HeadModel):
 
 class _HeadShaderCache(ShaderProgramCache):
     """pyrender's shader cache with its lit mesh shaders swapped for the per-vertex ones in
-    ``renderer/shaders`` (about three times cheaper per pixel on llvmpipe); every other program
-    (flat, depth, segmentation) is pyrender's own."""
+    ``renderer/shaders`` (about three times cheaper per pixel on llvmpipe): ``head`` for
+    untextured primitives, ``textured`` for a custom mesh with a base colour texture; every other
+    program (flat, depth, segmentation) is pyrender's own."""
 
     def get_program(self, vertex_shader, fragment_shader, geometry_shader=None, defines=None):
         if (vertex_shader, fragment_shader) == ("mesh.vert", "mesh.frag"):
-            vertex_shader = str(SHADER_DIR / "head.vert")
-            fragment_shader = str(SHADER_DIR / "head.frag")
+            name = "textured" if "HAS_BASE_COLOR_TEX" in (defines or {}) else "head"
+            vertex_shader = str(SHADER_DIR / f"{name}.vert")
+            fragment_shader = str(SHADER_DIR / f"{name}.frag")
         return super().get_program(vertex_shader, fragment_shader, geometry_shader, defines)
 
 
@@ -290,7 +341,9 @@ class HeadRenderer:
     :data:`RENDER_LOCK` around its whole life when several threads of one process may render.
     """
 
-    def __init__(self, settings: RenderSettings | None = None, head: HeadModel | None = None):
+    def __init__(
+        self, settings: RenderSettings | None = None, head: HeadModel | HeadMesh | None = None
+    ):
         if _open_renderers:
             raise RuntimeError("another HeadRenderer is open in this process; close it first")
         self._offscreen = None
