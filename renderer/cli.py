@@ -1,4 +1,5 @@
-"""Command line: ``python -m renderer render ...`` and ``python -m renderer contact-sheet ...``.
+"""Command line: ``python -m renderer render ...`` and ``python -m renderer contact-sheet ...``,
+of the built-in head or, with ``--head``, of the researcher's own mesh (:mod:`renderer.mesh`).
 
 Heavy imports (pyrender, OpenGL) happen inside the commands, so ``--help`` is instant.
 """
@@ -6,6 +7,10 @@ Heavy imports (pyrender, OpenGL) happen inside the commands, so ``--help`` is in
 import argparse
 import sys
 from pathlib import Path
+
+# renderer.mesh.AXES and UNITS_M's keys, spelled out so that --help does not import trimesh.
+AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+UNITS = ("m", "cm", "mm")
 
 
 def load_motion_file(path: Path):
@@ -17,6 +22,53 @@ def load_motion_file(path: Path):
     if not path.is_file():
         raise FileNotFoundError(f"no such motion file: {path}")
     return load_motion(path)
+
+
+def _add_head_options(command) -> None:
+    """--head and the choices that place it (see :mod:`renderer.mesh` for the defaults)."""
+    command.add_argument(
+        "--head", type=Path, help="your own head mesh (.glb, .gltf, .obj, .ply); default: built-in"
+    )
+    command.add_argument(
+        "--pivot",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="the point the head turns about (top of the neck), in the mesh's coordinates and "
+        "units; default: a quarter of its height above its lowest point, centred",
+    )
+    command.add_argument(
+        "--up",
+        choices=AXES,
+        help="the mesh's axis towards the top of the head (write a negative one as --up=-z); "
+        "default: the longest",
+    )
+    command.add_argument(
+        "--facing",
+        choices=AXES,
+        help="the mesh's axis the face looks along (as --facing=-y); default: +z, or -y when "
+        "up is z",
+    )
+    command.add_argument(
+        "--head-units", choices=UNITS, default="m", help="the mesh's length unit (default: m)"
+    )
+
+
+def _load_head(args, parser):
+    """The HeadMesh that --head names, placed by --pivot, --up and --facing, with its report
+    printed; None for the built-in head. Raises MeshError or ValueError naming the problem."""
+    placing = [f"--{n}" for n in ("pivot", "up", "facing") if getattr(args, n) is not None]
+    if args.head is None:
+        if placing or args.head_units != "m":
+            parser.error(f"{', '.join(placing) or '--head-units'} needs --head")
+        return None
+    from renderer.mesh import load_head
+
+    head = load_head(
+        args.head, pivot=args.pivot, up=args.up, facing=args.facing, units=args.head_units
+    )
+    print(head.report)
+    return head
 
 
 def _render(args, parser) -> int:
@@ -34,6 +86,7 @@ def _render(args, parser) -> int:
     try:
         motion = load_motion_file(args.motion)
         settings = RenderSettings(size_px=args.size, translations=args.translations)
+        head = _load_head(args, parser)
     except (FileNotFoundError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -46,6 +99,7 @@ def _render(args, parser) -> int:
             formats=formats,
             settings=settings,
             progress=lambda done, total: bar.update(done - bar.n),
+            head=head,
         )
     for path in clip.files:
         print(path)
@@ -55,7 +109,12 @@ def _render(args, parser) -> int:
 def _contact_sheet(args, parser) -> int:
     from renderer.contact_sheet import make_contact_sheet
 
-    print(make_contact_sheet(args.out, n_columns=args.columns))
+    try:
+        head = _load_head(args, parser)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(make_contact_sheet(args.out, n_columns=args.columns, head=head))
     return 0
 
 
@@ -72,11 +131,13 @@ def cli(argv=None) -> None:
     render.add_argument(
         "--translations", action="store_true", help="apply tx, ty, tz (default: rotations only)"
     )
+    _add_head_options(render)
     render.set_defaults(run=_render)
 
     sheet = commands.add_parser("contact-sheet", help="grid of frames from a nod and a shake")
     sheet.add_argument("--out", type=Path, default=Path("docs/contact_sheet.png"), help="PNG path")
     sheet.add_argument("--columns", type=int, default=6, help="frames per row")
+    _add_head_options(sheet)
     sheet.set_defaults(run=_contact_sheet)
 
     args = parser.parse_args(argv)

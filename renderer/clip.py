@@ -8,6 +8,7 @@ process are serialised (:data:`renderer.render.RENDER_LOCK`), so the function is
 from a background worker's threads; separate worker processes each have their own context.
 """
 
+import logging
 import os
 import secrets
 from collections.abc import Callable
@@ -17,9 +18,11 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from renderer.mesh import HeadMesh, load_head
 from renderer.render import RENDER_LOCK, HeadRenderer, RenderSettings
 from renderer.video import FORMATS, encode_video
 
+log = logging.getLogger(__name__)
 POSTERS = ("first", "rest")
 
 
@@ -51,6 +54,7 @@ def render_clip(
     progress: Callable[[int, int], None] | None = None,
     poster: str = "first",
     overlay: Callable[[np.ndarray], np.ndarray] | None = None,
+    head: str | Path | HeadMesh | None = None,
 ) -> RenderedClip:
     """Render ``motion`` (a :class:`synthesis.motion.maths.Motion`: (T, 6) rows at ``motion.fps``) to
     ``out_dir/<stem>.mp4``, ``<stem>.webm`` (those in ``formats``) and the poster
@@ -61,10 +65,13 @@ def render_clip(
     picture for every clip: what a blind experiment wants, so that no poster hints at its
     condition). ``overlay(frame)`` (when given) returns each rendered frame with something drawn
     on it before encoding (an attention check's instruction); a "rest" poster is left without it.
-    ``progress(frames_done, n_frames)`` is called after each frame. Existing files of the same
-    names are replaced. Raises ValueError for an empty motion, unknown formats or a stem that is
-    not a plain file name; FileNotFoundError for a missing audio file; RuntimeError with
-    ffmpeg's message when encoding fails.
+    ``progress(frames_done, n_frames)`` is called after each frame. ``head`` is the built-in
+    head (None), a mesh file loaded with :func:`renderer.mesh.load_head`'s defaults (its report
+    is logged), or a :class:`renderer.mesh.HeadMesh` already loaded with chosen pivot and axes.
+    Existing files of the same names are replaced. Raises ValueError for an empty motion, unknown
+    formats or a stem that is not a plain file name; :class:`renderer.mesh.MeshError` (a
+    ValueError) for a mesh file that cannot be a head; FileNotFoundError for a missing audio
+    file; RuntimeError with ffmpeg's message when encoding fails.
     """
     if poster not in POSTERS:
         raise ValueError(f"poster must be one of {POSTERS}, got {poster!r}")
@@ -80,6 +87,9 @@ def render_clip(
         audio = Path(audio)
         if not audio.is_file():
             raise FileNotFoundError(f"no such audio file: {audio}")
+    if isinstance(head, str | Path):
+        head = load_head(head)
+        log.info("%s", head.report)
     settings = settings or RenderSettings()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -96,7 +106,7 @@ def render_clip(
             progress(index + 1, n_frames)
 
     try:
-        with RENDER_LOCK, HeadRenderer(settings) as renderer:
+        with RENDER_LOCK, HeadRenderer(settings, head) as renderer:
             if poster == "rest":
                 rest = renderer.render(np.zeros(3))
                 Image.fromarray(rest).save(temporary["png"], format="PNG")

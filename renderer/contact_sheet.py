@@ -27,9 +27,12 @@ def make_contact_sheet(
     n_columns: int = 6,
     tile_px: int = 240,
     settings: RenderSettings | None = None,
+    head=None,
 ) -> Path:
     """Render the nod and shake rows and save them, labelled, as a PNG at ``out_path`` (written
-    to a temporary name first). Returns ``out_path``. Raises ValueError for ``n_columns < 1``."""
+    to a temporary name first), of the built-in head or of ``head`` (a
+    :class:`renderer.mesh.HeadMesh`). Returns ``out_path``. Raises ValueError for
+    ``n_columns < 1``."""
     if n_columns < 1:
         raise ValueError(f"n_columns must be at least 1, got {n_columns}")
     out_path = Path(out_path)
@@ -37,7 +40,7 @@ def make_contact_sheet(
     label_px = 22
     sheet = Image.new("RGB", (n_columns * tile_px, len(rows) * (tile_px + label_px)), "white")
     draw = ImageDraw.Draw(sheet)
-    with RENDER_LOCK, HeadRenderer(settings) as renderer:
+    with RENDER_LOCK, HeadRenderer(settings, head) as renderer:
         for r, (title, poses) in enumerate(rows):
             top = r * (tile_px + label_px)
             for c, pose in enumerate(poses):
