@@ -158,12 +158,13 @@ def _check(path: Path, meshes: list[trimesh.Trimesh], max_faces: int) -> None:
 
 def _renderable(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     """``mesh`` with a visual pyrender draws smoothly: face colours become vertex colours, and a
-    texture without UV coordinates becomes the colours trimesh samples from its material."""
+    texture image without UV coordinates gives way to its material's main colour."""
     visual = mesh.visual
     if visual.kind == "face":
         mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=visual.vertex_colors)
-    elif visual.kind == "texture" and visual.uv is None:
-        mesh.visual = visual.to_color()
+    elif visual.kind == "texture" and visual.uv is None and _colour_kind(mesh) == "a texture":
+        colour = visual.material.main_color
+        mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=colour)
     return mesh
 
 
