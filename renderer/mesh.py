@@ -23,9 +23,9 @@ materials, base colour textures, vertex colours and face colours are kept; face 
 vertex colours, which the renderer interpolates. :attr:`HeadMesh.report` says what was chosen.
 
 A file that cannot be a head raises :class:`MeshError` (a ValueError) naming the file and the
-problem: a missing or unreadable file, an unknown format, no triangle mesh, no faces, more than
-``max_faces`` faces (:data:`MAX_FACES` by default), vertices that are not finite, or face indices
-past the last vertex.
+problem: a missing or unreadable file, an unknown format, no mesh in its scene, no faces, more
+than ``max_faces`` faces (:data:`MAX_FACES` by default), vertices that are not finite, or face
+indices past the last vertex; so does a bad ``up``, ``facing``, ``pivot`` or ``units``.
 """
 
 from dataclasses import dataclass
@@ -182,15 +182,15 @@ def load_head(
     ``pivot`` is (x, y, z) in the file's coordinates and units; ``up`` and ``facing`` are axes of
     the file (``"+x"`` .. ``"-z"``), on different axes; ``units`` is ``"m"``, ``"cm"`` or
     ``"mm"`` (it matters only for translations, given in millimetres). Each left as None takes
-    its default (module docstring). Raises :class:`MeshError` for a file that cannot be a head,
-    ValueError for a bad choice.
+    its default (module docstring). Raises :class:`MeshError`, naming the file, for a file that
+    cannot be a head or a choice that is not one of these.
     """
     path = Path(path)
     if units not in UNITS_M:
-        raise ValueError(f"units must be one of {tuple(UNITS_M)}, got {units!r}")
+        raise MeshError(f"{path}: units must be one of {tuple(UNITS_M)}, got {units!r}")
     for name, axis in (("up", up), ("facing", facing)):
         if axis is not None and axis not in AXES:
-            raise ValueError(f"{name} must be one of {AXES}, got {axis!r}")
+            raise MeshError(f"{path}: {name} must be one of {AXES}, got {axis!r}")
     if path.suffix.lower() not in FORMATS:
         raise MeshError(
             f"{path}: unknown mesh format {path.suffix or '(no suffix)'!r}; "
@@ -217,7 +217,7 @@ def load_head(
     else:
         chosen["facing"] = "given"
     if up[1] == facing[1]:
-        raise ValueError(f"up ({up}) and facing ({facing}) must be different axes")
+        raise MeshError(f"{path}: up ({up}) and facing ({facing}) must be different axes")
 
     # Rows: the file's vectors that become the head frame's x, y and z.
     up_v, facing_v = _axis_vector(up), _axis_vector(facing)
@@ -234,7 +234,7 @@ def load_head(
     else:
         pivot = np.asarray(pivot, dtype=float)
         if pivot.shape != (3,) or not np.isfinite(pivot).all():
-            raise ValueError(f"pivot must be three finite numbers, got {pivot!r}")
+            raise MeshError(f"{path}: pivot must be three finite numbers, got {pivot!r}")
         chosen["pivot"] = "given"
 
     transform = np.eye(4)

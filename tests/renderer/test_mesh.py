@@ -173,6 +173,17 @@ def test_an_obj_keeps_its_mtl_colour(tmp_path):
     assert np.abs(frame[32, 32] - (200, 40, 160)).max() <= 2
 
 
+def test_face_colours_become_vertex_colours(tmp_path):
+    box = trimesh.creation.box(extents=(0.15, 0.22, 0.18))
+    box.visual.face_colors = MARKER
+    box.export(tmp_path / "faces.ply")
+    head = load_head(tmp_path / "faces.ply")
+    assert head.meshes[0].visual.kind == "vertex"
+    with HeadRenderer(RenderSettings(size_px=64), head) as renderer:
+        frame = renderer.render((0, 0, 0), unlit=True).astype(int)
+    assert np.abs(frame[32, 32] - MARKER[:3]).max() <= 2
+
+
 def _write_no_faces(path):
     path.write_text(
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
@@ -229,10 +240,11 @@ def test_a_file_that_cannot_be_a_head_gets_a_mesh_error_naming_it(tmp_path, case
         ({"units": "inch"}, "units"),
     ],
 )
-def test_it_rejects_bad_choices(tmp_path, kwargs, match):
+def test_it_rejects_bad_choices_naming_the_file(tmp_path, kwargs, match):
     path = write_head(tmp_path / "head.glb")
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(MeshError, match=match) as error:
         load_head(path, **kwargs)
+    assert str(path) in str(error.value)
 
 
 def test_the_cli_offers_the_axes_and_units_the_loader_takes():
