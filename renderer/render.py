@@ -7,7 +7,8 @@ display) when a quick ctypes probe can create an EGL OpenGL context, else ``osme
 warning in the log. Import this module before anything else imports OpenGL.
 
 Axes (see :mod:`renderer.head`): y up, z towards the viewer, x to the viewer's right; the camera
-looks down -z at the face. A motion row's rotation ``rx, rz, ry`` (degrees) is applied as
+looks down -z at the face. A researcher's own mesh (:mod:`renderer.mesh`) is placed in the same
+frame, so it turns the same way. A motion row's rotation ``rx, rz, ry`` (degrees) is applied as
 ``R = Rx @ Rz @ Ry`` about the pivot, in the right-handed sense about each axis, so:
 
 - ``rx > 0`` pitches the head down (a nod down: the nose moves down in the image);
