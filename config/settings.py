@@ -155,6 +155,10 @@ TASKS = {
 DATA_UPLOAD_MAX_MEMORY_SIZE = env_int("DJANGO_DATA_UPLOAD_MAX_BYTES", 256 * 1024, minimum=1024)
 DATA_UPLOAD_MAX_NUMBER_FIELDS = env_int("DJANGO_DATA_UPLOAD_MAX_FIELDS", 1000, minimum=30)
 FILE_UPLOAD_MAX_MEMORY_SIZE = env_int("DJANGO_FILE_UPLOAD_MAX_MEMORY_BYTES", 2_621_440, minimum=0)
+# The admin's clip uploads (evaluation.uploads): the most bytes one upload may hold (a ZIP's
+# unpacked contents count too) and the most files a ZIP may hold; over either, it is refused.
+STIMULUS_UPLOAD_MAX_BYTES = env_int("HEADMOTION_UPLOAD_MAX_BYTES", 512 * 1024 * 1024, minimum=1)
+STIMULUS_UPLOAD_MAX_FILES = env_int("HEADMOTION_UPLOAD_MAX_FILES", 2000, minimum=1)
 
 LOGIN_URL = "admin:login"
 CSRF_FAILURE_VIEW = "evaluation.errors.csrf_failure"

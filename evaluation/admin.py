@@ -1,10 +1,17 @@
-"""The researcher's view of the survey at /admin/: experiments, stimuli, participants, ratings."""
+"""The researcher's view of the survey at /admin/: experiments, stimuli, participants, ratings.
 
-from django.contrib import admin
+An experiment's page shows whether it is ready to open (``evaluation.readiness``) and its clips;
+clips come in through its upload page (``evaluation.upload_admin``), never through the stimulus
+forms, so that every stored clip is checked and padded like the others.
+"""
+
+from django import forms
+from django.contrib import admin, messages
 from django.db.models import Count
-from django.urls import reverse
-from django.utils.html import format_html
+from django.urls import path, reverse
+from django.utils.html import format_html, format_html_join
 
+from evaluation import readiness, upload_admin
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -36,14 +43,45 @@ class AttentionCheckInline(admin.TabularInline):
     can_delete = False
 
 
+class ExperimentForm(forms.ModelForm):
+    """The admin's experiment form (ModelAdmin gives it its model and fields)."""
+
+    def clean(self):
+        """An experiment opens only when it is ready (as it will be stored: this form's scale and
+        screening rules, the stored conditions and clips). One already open may be edited."""
+        data = super().clean()
+        opening = self.instance.status != Experiment.Status.OPEN  # the stored status, until saved
+        if data.get("status") == Experiment.Status.OPEN and opening:
+            candidate = Experiment(pk=self.instance.pk, **{
+                name: data[name] for name in (
+                    "scale", "screen_study_threshold", "screen_bs1534_reference",
+                    "screen_bs1534_anchor",
+                ) if name in data
+            })  # fmt: skip
+            problems = readiness.check(candidate)
+            if problems:
+                self.add_error("status", ["It cannot open yet:", *problems])
+        return data
+
+
 @admin.register(Experiment)
 class ExperimentAdmin(admin.ModelAdmin):
+    form = ExperimentForm
     list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
     list_filter = ["status", "scale"]
     search_fields = ["title", "slug"]
-    readonly_fields = ["code", "created_at", "results"]
+    readonly_fields = ["code", "created_at", "ready", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
     actions = ["open_experiments", "close_experiments"]
+
+    def get_urls(self):
+        upload = self.admin_site.admin_view(
+            lambda request, pk: upload_admin.upload_view(self, request, pk)
+        )
+        return [
+            path("<int:pk>/upload/", upload, name="evaluation_experiment_upload"),
+            *super().get_urls(),
+        ]
 
     def get_queryset(self, request):
         return (
@@ -81,9 +119,59 @@ class ExperimentAdmin(admin.ModelAdmin):
             reverse("evaluation:export", args=[obj.slug, "mushra"]),
         )
 
+    @admin.display(description="ready to open")
+    def ready(self, obj):
+        problems = readiness.check(obj)
+        if not problems:
+            return "Ready: every phrase has a clip for every condition."
+        items = format_html_join("", "<li>{}</li>", ((p,) for p in problems))
+        return format_html('Not ready:<ul class="ready-problems">{}</ul>', items)
+
+    @admin.display(description="clips")
+    def clips(self, obj):
+        if obj.pk is None:
+            return "-"
+        names = list(obj.conditions.values_list("name", flat=True))
+        cells = {
+            (s.phrase_id, s.condition.name): s
+            for s in Stimulus.objects.filter(phrase__experiment=obj).select_related("condition")
+        }
+        rows = []
+        for phrase in obj.phrases.all():
+            row = format_html_join(
+                "", "<td>{}</td>", ((_clip_cell(cells.get((phrase.pk, n))),) for n in names)
+            )
+            rows.append(format_html('<tr><th scope="row">{}</th>{}</tr>', phrase.key, row))
+        if not rows:
+            return format_html(
+                'None yet: <a href="{}">upload clips</a>.',
+                reverse("admin:evaluation_experiment_upload", args=[obj.pk]),
+            )
+        head = format_html_join("", '<th scope="col">{}</th>', ((n,) for n in names))
+        return format_html(
+            '<table class="experiment-clips"><thead><tr><th scope="col">phrase</th>{}</tr></thead>'
+            "<tbody>{}</tbody></table>",
+            head,
+            format_html_join("", "{}", ((r,) for r in rows)),
+        )
+
     @admin.action(description="Open the selected experiments to participants")
     def open_experiments(self, request, queryset):
-        queryset.update(status=Experiment.Status.OPEN)
+        """Open the experiments that are ready; say for each of the others what is missing."""
+        ready = []
+        for experiment in queryset:
+            problems = readiness.check(experiment)
+            if problems:
+                self.message_user(
+                    request,
+                    f"{experiment.title} was not opened: {' '.join(problems)}",
+                    messages.ERROR,
+                )
+            else:
+                ready.append(experiment.pk)
+        if ready:
+            Experiment.objects.filter(pk__in=ready).update(status=Experiment.Status.OPEN)
+            self.message_user(request, f"Opened {len(ready)} experiment(s).", messages.SUCCESS)
 
     @admin.action(description="Close the selected experiments")
     def close_experiments(self, request, queryset):
@@ -96,10 +184,30 @@ class ConditionAdmin(admin.ModelAdmin):
     list_filter = ["role", "experiment"]
 
 
+def _clip_cell(stimulus):
+    if stimulus is None:
+        return "missing"
+    kinds = ", ".join(
+        k
+        for k, f in (("MP4", stimulus.mp4), ("WebM", stimulus.webm), ("poster", stimulus.poster))
+        if f
+    )
+    return f"{stimulus.frame_count} frames ({stimulus.duration_s:.2f} s): {kinds}"
+
+
+# Clips are added and replaced on the experiment's upload page only: there they are checked and
+# padded to their phrase's file sizes. Here they are shown, not edited.
+STIMULUS_FIELDS = ["condition", "token", "mp4", "webm", "poster", "duration_s", "frame_count"]
+
+
 class StimulusInline(admin.TabularInline):
     model = Stimulus
     extra = 0
-    readonly_fields = ["token", "duration_s", "frame_count"]
+    fields = STIMULUS_FIELDS
+    readonly_fields = STIMULUS_FIELDS
+
+    def has_add_permission(self, request, obj=None):
+        return False
 
 
 @admin.register(Phrase)
@@ -115,7 +223,11 @@ class StimulusAdmin(admin.ModelAdmin):
     list_display = ["phrase", "condition", "token", "duration_s", "frame_count"]
     list_filter = ["condition__experiment", "condition__name"]
     search_fields = ["token", "phrase__key"]
-    readonly_fields = ["token"]
+    fields = ["phrase", *STIMULUS_FIELDS]
+    readonly_fields = fields
+
+    def has_add_permission(self, request):
+        return False
 
 
 @admin.register(Participant)
