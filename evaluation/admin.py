@@ -76,7 +76,7 @@ class ExperimentAdmin(admin.ModelAdmin):
 
     def get_urls(self):
         upload = self.admin_site.admin_view(
-            lambda request, pk: upload_admin.upload_view(self, request, pk)
+            lambda request, pk: upload_admin.upload_view(request, pk, model_admin=self)
         )
         return [
             path("<int:pk>/upload/", upload, name="evaluation_experiment_upload"),

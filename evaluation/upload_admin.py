@@ -79,7 +79,7 @@ FORMS = {"clip": ClipUploadForm, "zip": ZipUploadForm}
 
 
 @require_http_methods(["GET", "POST"])
-def upload_view(model_admin, request, object_id: int):
+def upload_view(request, object_id: int, *, model_admin):
     """GET: the two forms; POST (``upload=clip`` or ``zip``): store, or list every problem."""
     experiment = get_object_or_404(Experiment, pk=object_id)
     if not model_admin.has_change_permission(request, experiment):
