@@ -20,6 +20,7 @@ The checks, from each file's content, never its name:
 
 import csv
 import io
+import os
 import posixpath
 import shutil
 import tempfile
@@ -34,7 +35,7 @@ from django.conf import settings
 from django.core.files.storage import default_storage
 
 from evaluation import importing
-from evaluation.models import Experiment, Stimulus
+from evaluation.models import Experiment, Phrase, Stimulus
 from renderer import padding
 from renderer.video import VideoInfo, probe_video
 from stimuli.manifest import ManifestError, PhraseSpec, StimulusSpec, read_manifest
@@ -45,6 +46,7 @@ KIND_NAMES = {"mp4": "MP4", "webm": "WebM", "poster": "poster"}
 WITH_ARTICLE = {"mp4": "an MP4", "webm": "a WebM", "poster": "a poster"}
 CSV_REQUIRED = ("phrase", "condition", "file")
 CSV_OPTIONAL = ("text", "webm", "poster")
+MAX_KEY_LENGTH = Phrase._meta.get_field("key").max_length
 SEP = " › "  # between a ZIP and its member in a problem's place
 _CHUNK = 1 << 20
 
@@ -98,7 +100,10 @@ class _Upload:
         count = sum(1 for _ in self.folder.glob("file-*"))
         copy = self.folder / f"file-{count}{importing.SUFFIXES[kind]}"
         if isinstance(source, Path):
-            shutil.copyfile(source, copy)
+            try:
+                os.link(source, copy)  # unpacked files are only read from here on
+            except OSError:
+                shutil.copyfile(source, copy)
         else:
             with open(copy, "wb") as out:
                 for chunk in source.chunks():
@@ -107,6 +112,11 @@ class _Upload:
 
     def add(self, key: str, text: str, condition: str, files: dict[str, _File], where: str) -> None:
         """Plan ``files`` (kind -> file) as the clip of ``condition`` for phrase ``key``."""
+        if "\x00" in key + text or len(key) > MAX_KEY_LENGTH:
+            self.problem(
+                where, f"a phrase key of 1 to {MAX_KEY_LENGTH} characters, and no NUL bytes"
+            )
+            return
         if condition not in self.conditions:
             known = ", ".join(repr(name) for name in self.conditions) or "none yet"
             self.problem(where, f"unknown condition {condition!r} (the experiment's: {known})")
@@ -454,6 +464,9 @@ def _plan_manifest(upload: _Upload, name: str, folder: Path, index: str) -> None
         for problem in error.problems:
             upload.problems.append(f"{where}: {problem}")
         return
+    except RecursionError:
+        upload.problem(where, "nested too deeply to read")
+        return
     for condition, role in spec.conditions:
         if condition in upload.conditions and upload.conditions[condition] != role:
             upload.problem(
@@ -485,7 +498,9 @@ def _plan_manifest(upload: _Upload, name: str, folder: Path, index: str) -> None
         if phrase.key in upload.phrases:
             upload.phrases[phrase.key].timings = phrase.timings
             audio = phrase.audio
-            if audio is not None and audio.resolve().is_relative_to(root):
+            if audio is not None and not audio.resolve().is_relative_to(root):
+                upload.problem(where, f"phrases[{i}].audio: a file outside the ZIP")
+            elif audio is not None:
                 upload.phrases[phrase.key].audio = audio
 
 
@@ -496,6 +511,16 @@ def _plan_csv(upload: _Upload, name: str, members: dict[str, Path], index: str) 
     except UnicodeDecodeError:
         upload.problem(where, "not UTF-8 text")
         return
+    if "\x00" in text:
+        upload.problem(where, "holds NUL bytes; a CSV is text")
+        return
+    try:
+        _read_csv(upload, name, where, text, members, posixpath.dirname(index))
+    except csv.Error as error:
+        upload.problem(where, f"not a readable CSV ({error})")
+
+
+def _read_csv(upload: _Upload, name: str, where: str, text: str, members: dict, folder: str):
     reader = csv.DictReader(io.StringIO(text, newline=""))
     columns = [c.strip() for c in reader.fieldnames or []]
     missing = [c for c in CSV_REQUIRED if c not in columns]
@@ -510,7 +535,6 @@ def _plan_csv(upload: _Upload, name: str, members: dict[str, Path], index: str) 
             )
         return
     reader.fieldnames = columns
-    folder = posixpath.dirname(index)
     for row in reader:
         line = f"{where}, line {reader.line_num}"
         if None in row:

@@ -322,3 +322,21 @@ def test_the_stimuli_of_an_experiment_with_responses_are_not_changed(files, expe
         "(make a new experiment for new stimuli)"
     ]
     assert stored_files(media_root) == before
+
+
+@pytest.mark.parametrize(
+    "index, content, problem",
+    [
+        ("clips.csv", "phrase,condition,file\np1,rnn,a.mp4\x00\n", "clips.zip › clips.csv: holds NUL bytes"),
+        ("clips.csv", "phrase,condition,file\np1,rnn,\"" + "x" * 200_000 + "\"\n", "clips.zip › clips.csv: not a readable CSV"),
+        ("clips.csv", f"phrase,condition,file,text\n{'k' * 101},rnn,a.mp4,t\n", "clips.zip › clips.csv, line 2: a phrase key of 1 to 100"),
+        ("manifest.json", "[" * 100_000, "clips.zip › manifest.json: nested too deeply to read"),
+    ],
+)  # fmt: skip
+def test_hostile_index_files_get_a_problem_not_an_error(
+    tmp_path, files, empty, index, content, problem
+):
+    archive = zip_upload(tmp_path / "h.zip", {index: content, "a.mp4": files["a"]})
+    problems = rejected(upload_zip, empty, archive)
+    assert problems[0].startswith(problem), problems
+    assert Phrase.objects.count() == 0
