@@ -10,6 +10,7 @@ import pytest
 from evaluation import readiness
 from evaluation.models import Condition, Experiment, Participant, Phrase, Response, Stimulus
 from evaluation.uploads import UploadRejected, upload_clip, upload_zip
+from renderer.video import probe_video
 from tests.evaluation.factories import CONDITIONS
 from tests.evaluation.upload_media import csv_text, upload_set, uploaded, zip_upload
 
@@ -106,6 +107,8 @@ def test_clips_added_one_by_one_keep_the_phrase_one_size(
         assert len(sizes) == 1
     # The smaller clips were stored anew, padded; the files they replace are gone.
     assert len(stored_files(media_root)) == 4
+    for stimulus in Stimulus.objects.all():  # padding changed no frame
+        assert probe_video(Path(stimulus.mp4.path)).n_frames == stimulus.frame_count
     assert readiness.check(empty) == []
 
 
