@@ -145,7 +145,8 @@ class _Upload:
         for phrase in self.phrases.values():
             for files in phrase.clips.values():
                 for kind, file in files.items():
-                    infos[file.where] = self._check_file(file, kind)
+                    if file.where not in infos:  # one file may serve several rows: check it once
+                        infos[file.where] = self._check_file(file, kind)
         reference = self._reference(infos)
         if reference is not None:
             for where, info in infos.items():

@@ -343,3 +343,11 @@ def test_hostile_index_files_get_a_problem_not_an_error(
     problems = rejected(upload_zip, empty, archive)
     assert problems[0].startswith(problem), problems
     assert Phrase.objects.count() == 0
+
+
+def test_a_bad_file_named_by_several_rows_is_reported_once(tmp_path, files, empty):
+    rows = [["p1", name, "text.mp4", "t"] for name in NAMES]
+    archive = csv_zip(tmp_path, files, rows, extra={"text.mp4": files["text"]})
+    assert rejected(upload_zip, empty, archive) == [
+        "clips.zip › text.mp4: not a video (ffmpeg cannot decode it as MP4)"
+    ]
