@@ -351,3 +351,24 @@ def test_a_bad_file_named_by_several_rows_is_reported_once(tmp_path, files, empt
     assert rejected(upload_zip, empty, archive) == [
         "clips.zip › text.mp4: not a video (ffmpeg cannot decode it as MP4)"
     ]
+
+
+def test_a_failure_while_storing_leaves_the_stored_clips_as_they_were(
+    tmp_path, files, experiment, media_root, monkeypatch, django_capture_on_commit_callbacks
+):
+    before = {path: path.read_bytes() for path in stored_files(media_root)}
+    rows_before = list(Stimulus.objects.values_list("pk", "mp4", "frame_count"))
+    original_save, calls = Stimulus.save, {"n": 0}
+
+    def save_then_fail(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise RuntimeError("disk full")
+        return original_save(self, *args, **kwargs)
+
+    monkeypatch.setattr(Stimulus, "save", save_then_fail)
+    rows = [["utt-0000", name, "b.mp4", ""] for name in NAMES]  # larger: the phrase is re-padded
+    with django_capture_on_commit_callbacks(execute=True), pytest.raises(RuntimeError):
+        upload_zip(experiment, csv_zip(tmp_path, files, rows))
+    assert list(Stimulus.objects.values_list("pk", "mp4", "frame_count")) == rows_before
+    assert {path: path.read_bytes() for path in stored_files(media_root)} == before
