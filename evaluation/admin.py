@@ -7,6 +7,7 @@ forms, so that every stored clip is checked and padded like the others.
 
 from django import forms
 from django.contrib import admin, messages
+from django.db import models
 from django.db.models import Count
 from django.urls import path, reverse
 from django.utils.html import format_html, format_html_join
@@ -67,6 +68,8 @@ class ExperimentForm(forms.ModelForm):
 @admin.register(Experiment)
 class ExperimentAdmin(admin.ModelAdmin):
     form = ExperimentForm
+    # Django 6's default for a return link typed without a scheme; silences its warning now.
+    formfield_overrides = {models.URLField: {"assume_scheme": "https"}}
     list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
     list_filter = ["status", "scale"]
     search_fields = ["title", "slug"]
