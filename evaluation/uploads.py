@@ -127,6 +127,9 @@ class _Upload:
             )
             return
         phrase = self.phrases.setdefault(key, _Phrase())
+        if text and phrase.text and text != phrase.text:
+            self.problem(where, f"another text for phrase {key!r} than an earlier row gives")
+            return
         phrase.text = phrase.text or text
         if condition in phrase.clips:
             self.problem(where, f"a second clip for phrase {key!r} and condition {condition!r}")

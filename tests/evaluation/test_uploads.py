@@ -267,6 +267,7 @@ def test_a_member_outside_the_zip_is_refused_and_nothing_is_written_there(
         (None, [["p1", "vocoder", "a.mp4", "t"]], "clips.zip › clips.csv, line 2: unknown condition 'vocoder' (the experiment's: 'ground_truth', 'rnn', 'random_rnn', 'encoder_decoder')"),
         (None, [["p1", "rnn", "a.mp4", ""]], "clips.zip › clips.csv, line 2: unknown phrase 'p1': give its text to add it to the experiment"),
         (None, [["p1", "rnn", "a.mp4", "t"], ["p1", "rnn", "a.mp4", "t"]], "clips.zip › clips.csv, line 3: a second clip for phrase 'p1' and condition 'rnn'"),
+        (None, [["p1", "rnn", "a.mp4", "t"], ["p1", "random_rnn", "a.mp4", "u"]], "clips.zip › clips.csv, line 3: another text for phrase 'p1' than an earlier row gives"),
     ],
 )  # fmt: skip
 def test_bad_csv_rows_are_named_by_line(tmp_path, files, empty, media_root, header, rows, problem):
