@@ -159,6 +159,12 @@ FILE_UPLOAD_MAX_MEMORY_SIZE = env_int("DJANGO_FILE_UPLOAD_MAX_MEMORY_BYTES", 2_6
 # unpacked contents count too) and the most files a ZIP may hold; over either, it is refused.
 STIMULUS_UPLOAD_MAX_BYTES = env_int("HEADMOTION_UPLOAD_MAX_BYTES", 512 * 1024 * 1024, minimum=1)
 STIMULUS_UPLOAD_MAX_FILES = env_int("HEADMOTION_UPLOAD_MAX_FILES", 2000, minimum=1)
+# Reading stops once a request's files pass STIMULUS_UPLOAD_MAX_BYTES (no more reaches the disk).
+FILE_UPLOAD_HANDLERS = [
+    "evaluation.uploads.UploadLimitHandler",
+    "django.core.files.uploadhandler.MemoryFileUploadHandler",
+    "django.core.files.uploadhandler.TemporaryFileUploadHandler",
+]
 
 LOGIN_URL = "admin:login"
 CSRF_FAILURE_VIEW = "evaluation.errors.csrf_failure"

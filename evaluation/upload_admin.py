@@ -92,7 +92,10 @@ def upload_view(request, object_id: int, *, model_admin):
     problems = []
     if request.method == "POST":
         form = bound.get(chosen)
-        if form is None:
+        if getattr(request, "upload_over_limit", False):
+            limit = uploads.format_size(uploads.max_bytes())
+            problems = [f"The upload is over the limit of {limit}; it was not read to its end."]
+        elif form is None:
             problems = ["The form sent names no upload (clip or zip)."]
         elif form.is_valid():
             try:

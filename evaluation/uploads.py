@@ -33,6 +33,7 @@ from PIL import Image
 
 from django.conf import settings
 from django.core.files.storage import default_storage
+from django.core.files.uploadhandler import FileUploadHandler, StopUpload
 
 from evaluation import importing
 from evaluation.models import Experiment, Phrase, Stimulus
@@ -293,6 +294,27 @@ class _Upload:
 
 def max_bytes() -> int:
     return settings.STIMULUS_UPLOAD_MAX_BYTES
+
+
+class UploadLimitHandler(FileUploadHandler):
+    """The first of ``FILE_UPLOAD_HANDLERS``: it stops reading a request's files once they pass
+    ``STIMULUS_UPLOAD_MAX_BYTES``, so an oversize upload never fills the disk, and sets
+    ``request.upload_over_limit`` for the view to say so (the rest of the body is discarded)."""
+
+    def __init__(self, request=None):
+        super().__init__(request)
+        self.received = 0
+
+    def receive_data_chunk(self, raw_data, start):
+        self.received += len(raw_data)
+        if self.received > max_bytes():
+            if self.request is not None:
+                self.request.upload_over_limit = True
+            raise StopUpload(connection_reset=False)
+        return raw_data
+
+    def file_complete(self, file_size):
+        return None  # the next handler makes the file
 
 
 def upload_clip(

@@ -137,3 +137,18 @@ def test_stimuli_are_not_added_or_edited_outside_the_upload_page(admin_client, e
     stimulus = Stimulus.objects.first()
     content = admin_client.get(f"/admin/evaluation/stimulus/{stimulus.pk}/change/").content.decode()
     assert 'type="file"' not in content
+
+
+def test_an_upload_over_the_limit_is_not_read_to_its_end(
+    admin_client, files, draft, settings, media_root
+):
+    settings.STIMULUS_UPLOAD_MAX_BYTES = 20_000
+    archive = uploaded(files["a"], "big.zip")
+    archive.file.write(b"\0" * 50_000)
+    archive.file.seek(0)
+    response = admin_client.post(url(draft), {"upload": "zip", "zip-archive": archive})
+    assert response.status_code == 400
+    assert "The upload is over the limit of 20000 bytes; it was not read to its end." in (
+        response.content.decode()
+    )
+    assert Phrase.objects.count() == 0 and stored_files(media_root) == set()
