@@ -9,6 +9,7 @@ from a background worker's threads; separate worker processes each have their ow
 """
 
 import os
+import queue
 import secrets
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,10 +18,73 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from renderer.render import RENDER_LOCK, HeadRenderer, RenderSettings
-from renderer.video import FORMATS, encode_video
+from renderer.render import RENDER_LOCK, HeadRenderer, RenderSettings, upright
+from renderer.video import FORMATS, VideoWriter
 
 POSTERS = ("first", "rest")
+
+
+class FrameRing:
+    """A few preallocated frame buffers handed round between the render loop and the encoders'
+    writer threads: :meth:`take` waits until one is free, ``give`` (called by the last writer
+    done with it) hands it back. Nothing is allocated or copied per frame."""
+
+    def __init__(self, shape: tuple[int, ...], count: int):
+        self._free: queue.SimpleQueue = queue.SimpleQueue()
+        for _ in range(count):
+            self._free.put(np.empty(shape, np.uint8))
+
+    def take(self) -> np.ndarray:
+        return self._free.get()
+
+    def give(self, buffer: np.ndarray) -> None:
+        self._free.put(buffer)
+
+
+def encode_motion(
+    renderer: HeadRenderer,
+    motion,
+    outputs: dict[str, Path],
+    *,
+    audio: Path | None = None,
+    overlay: Callable[[np.ndarray], np.ndarray] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    first_frame: Callable[[np.ndarray], None] | None = None,
+) -> int:
+    """Render every row of ``motion`` with ``renderer`` and encode the frames into ``outputs``
+    (format -> path) concurrently: this thread only draws and reads back into a ring of reused
+    buffers; each encoder's writer thread and ffmpeg process take the raw buffer as OpenGL left
+    it (RGBA, bottom row first; ffmpeg flips it). ``overlay(frame)`` draws on each (H, W, 3)
+    top-down frame; ``first_frame(frame)`` gets a copy of the first (the poster), run while the
+    encoders finish. Returns the number of frames. On any error every encoder is stopped and
+    reaped; the caller removes the partial files."""
+    n_frames = motion.n_frames
+    size = renderer.settings.size_px
+    with VideoWriter(
+        outputs,
+        size_px=(size, size),
+        fps=motion.fps,
+        n_frames=n_frames,
+        audio=audio,
+        encode=renderer.settings.encode,
+        pix_fmt="rgba",
+        bottom_up=True,
+    ) as writer:
+        # Two more buffers than a writer queues: one being drawn, one being written to a pipe.
+        ring = FrameRing(renderer.raw_shape, writer.queue_frames + 2)
+        first = None
+        for index, (rotation, translation) in enumerate(renderer.poses(motion)):
+            buffer = renderer.render_into(ring.take(), rotation, translation)
+            if overlay is not None:
+                upright(buffer)[...] = overlay(np.ascontiguousarray(upright(buffer)))
+            if index == 0 and first_frame is not None:
+                first = np.ascontiguousarray(upright(buffer))
+            writer.write(buffer, release=lambda buffer=buffer: ring.give(buffer))
+            if progress is not None:
+                progress(index + 1, n_frames)
+        if first is not None:
+            first_frame(first)
+        return writer.finish()
 
 
 @dataclass(frozen=True)
@@ -89,28 +153,23 @@ def render_clip(
     temporary = {fmt: out_dir / f".{stem}.{token}.part.{fmt}" for fmt in final}
     n_frames = motion.n_frames
 
-    def on_frame(index, frame):
-        if index == 0 and poster == "first":
-            Image.fromarray(frame).save(temporary["png"], format="PNG")
-        if progress is not None:
-            progress(index + 1, n_frames)
-
     try:
         with RENDER_LOCK, HeadRenderer(settings) as renderer:
             if poster == "rest":
                 rest = renderer.render(np.zeros(3))
                 Image.fromarray(rest).save(temporary["png"], format="PNG")
-            frames = renderer.frames(motion)
-            if overlay is not None:
-                frames = (overlay(frame) for frame in frames)
-            encode_video(
-                frames,
+            encode_motion(
+                renderer,
+                motion,
                 {fmt: temporary[fmt] for fmt in formats},
-                n_frames=n_frames,
-                fps=motion.fps,
                 audio=audio,
-                encode=settings.encode,
-                on_frame=on_frame,
+                overlay=overlay,
+                progress=progress,
+                first_frame=(
+                    (lambda frame: Image.fromarray(frame).save(temporary["png"], format="PNG"))
+                    if poster == "first"
+                    else None
+                ),
             )
         for fmt in final:
             os.replace(temporary[fmt], final[fmt])

@@ -266,10 +266,13 @@ class _HeadShaderCache(ShaderProgramCache):
         return super().get_program(vertex_shader, fragment_shader, geometry_shader, defines)
 
 
-def _read_color_only(gl_renderer, scene, flags):
+def _read_color_only(gl_renderer, out: np.ndarray) -> np.ndarray:
     """Replacement for pyrender 0.1.45's ``Renderer._read_main_framebuffer``: resolve the
-    multisampled colour buffer and read it back as (H, W, 3) uint8, skipping the depth read and
-    its linearisation, which cost a third of a frame on llvmpipe and which a video never uses."""
+    multisampled colour buffer and read it into ``out``, a preallocated C-contiguous (H, W, 4)
+    uint8 array, as OpenGL holds it (RGBA, bottom row first). It skips the depth read and its
+    linearisation (a third of a frame on llvmpipe, and a video never uses it), and reads RGBA
+    into a reused array: Mesa copies RGBA rows as they are where RGB takes a per-pixel
+    conversion, and no new buffer is allocated per frame (measured in ``docs/encoding.md``)."""
     width, height = gl_renderer._main_fb_dims
     GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb_ms)
     GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, gl_renderer._main_fb)
@@ -277,8 +280,14 @@ def _read_color_only(gl_renderer, scene, flags):
         0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR
     )
     GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb)
-    buffer = GL.glReadPixels(0, 0, width, height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
-    return np.frombuffer(buffer, dtype=np.uint8).reshape(height, width, 3)[::-1]
+    GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, out)
+    return out
+
+
+def upright(raw: np.ndarray) -> np.ndarray:
+    """The (H, W, 3) RGB picture, row 0 at the top, of a raw frame from
+    :meth:`HeadRenderer.render_into`: a view, no copy."""
+    return raw[::-1, :, :3]
 
 
 class HeadRenderer:
@@ -307,7 +316,7 @@ class HeadRenderer:
         self._framebuffers = self._platform.supports_framebuffers()
         if self._framebuffers:
             self._gl._read_main_framebuffer = lambda scene, flags: _read_color_only(
-                self._gl, scene, flags
+                self._gl, self._target
             )
         # Made current once for the clip, not per frame: pyrender's OSMesa platform leaks
         # memory on every make_current, and EGL gains nothing from repeating it.
@@ -327,12 +336,22 @@ class HeadRenderer:
             self._offscreen = None
             _open_renderers.discard(id(self))
 
-    def render(self, rotation_deg, translation_mm=None, *, unlit: bool = False) -> np.ndarray:
-        """One frame of the head rotated by ``rotation_deg`` (rx, rz, ry degrees) and, when given,
-        translated by ``translation_mm`` (tx, ty, tz). ``unlit`` draws each part in its exact
-        flat colour (for finding parts by colour). Returns (size_px, size_px, 3) uint8."""
+    @property
+    def raw_shape(self) -> tuple[int, int, int]:
+        """Shape of the arrays :meth:`render_into` fills: (size_px, size_px, 4)."""
+        return (self.settings.size_px, self.settings.size_px, 4)
+
+    def render_into(
+        self, out: np.ndarray, rotation_deg, translation_mm=None, *, unlit: bool = False
+    ) -> np.ndarray:
+        """Draw one frame (pose as in :meth:`render`) into ``out``, a C-contiguous
+        :attr:`raw_shape` uint8 array, as OpenGL holds it: RGBA, row 0 at the bottom
+        (:func:`upright` views it the right way up). Returns ``out``; allocates and copies
+        nothing, so a caller can cycle a few reused arrays through an encoder."""
         if self._offscreen is None:
             raise RuntimeError("this HeadRenderer is closed")
+        if out.shape != self.raw_shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
+            raise ValueError(f"out must be a C-contiguous {self.raw_shape} uint8 array")
         pose = head_pose(rotation_deg, translation_mm)
         self.scene.set_pose(self._head_node, pose)
         neck_pose = np.eye(4)
@@ -340,14 +359,34 @@ class HeadRenderer:
         self.scene.set_pose(self._neck_node, neck_pose)
         flags = RenderFlags.FLAT if unlit else RenderFlags.NONE
         if self._framebuffers:
-            return np.ascontiguousarray(self._gl.render(self.scene, flags | RenderFlags.OFFSCREEN))
-        self._gl.render(self.scene, flags)
-        return np.ascontiguousarray(self._gl.read_color_buf())
+            self._target = out
+            try:
+                self._gl.render(self.scene, flags | RenderFlags.OFFSCREEN)
+            finally:
+                self._target = None
+        else:  # OSMesa without framebuffer objects: pyrender reads the window's buffer
+            self._gl.render(self.scene, flags)
+            out[::-1, :, :3] = self._gl.read_color_buf()
+            out[..., 3] = 255
+        return out
+
+    def render(self, rotation_deg, translation_mm=None, *, unlit: bool = False) -> np.ndarray:
+        """One frame of the head rotated by ``rotation_deg`` (rx, rz, ry degrees) and, when given,
+        translated by ``translation_mm`` (tx, ty, tz). ``unlit`` draws each part in its exact
+        flat colour (for finding parts by colour). Returns a new (size_px, size_px, 3) uint8."""
+        if getattr(self, "_scratch", None) is None:
+            self._scratch = np.empty(self.raw_shape, np.uint8)
+        raw = self.render_into(self._scratch, rotation_deg, translation_mm, unlit=unlit)
+        return np.ascontiguousarray(upright(raw))
+
+    def poses(self, motion) -> Iterator[tuple[np.ndarray, np.ndarray | None]]:
+        """``(rotation_deg, translation_mm or None)`` for each row of a motion: translations
+        only when the settings ask for them."""
+        for row in np.asarray(motion.data):
+            yield row[:3], (row[3:6] if self.settings.translations else None)
 
     def frames(self, motion) -> Iterator[np.ndarray]:
-        """The frames of a :class:`synthesis.motion.maths.Motion`, one per row, lazily. Translations
-        are applied only when the settings ask for them."""
-        data = np.asarray(motion.data)
-        for row in data:
-            translation = row[3:6] if self.settings.translations else None
-            yield self.render(row[:3], translation)
+        """The frames of a :class:`synthesis.motion.maths.Motion`, one new array per row, lazily.
+        Translations are applied only when the settings ask for them."""
+        for rotation, translation in self.poses(motion):
+            yield self.render(rotation, translation)

@@ -1,10 +1,17 @@
 """Frames to video files with the ffmpeg binary that imageio-ffmpeg ships.
 
-Each output (H.264 MP4, VP9 WebM) is one ffmpeg process reading raw RGB frames from a pipe, fed
-by its own writer thread, so encoding runs in parallel with rendering and several formats come
-from one render pass. The audio, when given, is padded with silence or cut so that every output
-lasts exactly ``n_frames / fps`` seconds. :func:`probe_video` reads back what a file holds by
-parsing ``ffmpeg -i`` (imageio-ffmpeg ships no ffprobe).
+Each output (H.264 MP4, VP9 WebM) is one ffmpeg process reading raw frames from a pipe, fed by
+its own writer thread from a bounded queue (:class:`VideoWriter`), so the encoders run on the
+other core while the caller renders, several formats come from one render pass, and the render
+loop waits on a pipe only when an encoder has fallen a whole queue behind. Frames travel by
+reference: a frame's buffer is written to every pipe and handed back to its owner (``release``)
+once the last writer is done with it, so a renderer can draw into a small ring of reused arrays.
+The audio, when given, is padded with silence or cut so that every output lasts exactly
+``n_frames / fps`` seconds. :func:`probe_video` reads back what a file holds by parsing
+``ffmpeg -i`` (imageio-ffmpeg ships no ffprobe).
+
+The codec settings are chosen by measurement: ``python -m bench.bench_encode``, whose table is in
+``docs/encoding.md``.
 """
 
 import queue
@@ -20,6 +27,11 @@ from pathlib import Path
 import numpy as np
 
 FORMATS = ("mp4", "webm")
+# FFV1 in Matroska, lossless: the reference that the encoding benchmark and the tests compare
+# the stimulus formats against; never a stimulus (browsers do not play it).
+REFERENCE_FORMAT = "mkv"
+PIX_FMTS = {"rgb24": 3, "rgba": 4}  # raw input layouts the pipe may carry -> bytes per pixel
+QUEUE_FRAMES = 8  # frames each writer thread may hold before the render loop waits
 
 
 def ffmpeg_exe() -> str:
@@ -39,11 +51,14 @@ def fps_arg(fps: float) -> str:
 
 @dataclass(frozen=True)
 class EncodeSettings:
-    """Codec settings shared by every output."""
+    """Codec settings shared by every output (defaults measured: ``docs/encoding.md``)."""
 
     crf_h264: int = 20  # x264 constant rate factor
     h264_preset: str = "veryfast"  # x264 speed preset
+    h264_tune: str | None = None  # x264 tune (e.g. "animation"), None for none
     crf_vp9: int = 33  # libvpx-vp9 constant quality
+    vp9_cpu_used: int = 8  # libvpx-vp9 speed in realtime mode (5..8; 8 is the fastest)
+    threads: int = 0  # encoder threads in each ffmpeg; 0 lets each encoder choose
     audio_bitrate_kbps: int = 96  # AAC in MP4, Opus in WebM
 
 
@@ -56,89 +71,228 @@ def ffmpeg_command(
     n_frames: int,
     audio: Path | None,
     encode: EncodeSettings,
+    pix_fmt: str = "rgb24",
+    bottom_up: bool = False,
 ) -> list[str]:
-    """The ffmpeg command line that reads ``n_frames`` raw rgb24 frames of ``size_px`` (width,
-    height) from stdin and writes ``fmt`` ('mp4' or 'webm') to ``out_path``."""
-    if fmt not in FORMATS:
+    """The ffmpeg command line that reads ``n_frames`` raw frames of ``size_px`` (width, height)
+    in ``pix_fmt`` (a key of :data:`PIX_FMTS`) from stdin and writes ``fmt`` ('mp4', 'webm' or
+    :data:`REFERENCE_FORMAT`) to ``out_path``. ``bottom_up`` frames (OpenGL's row order) are
+    flipped by ffmpeg's vflip, which moves row pointers and copies nothing."""
+    if fmt not in (*FORMATS, REFERENCE_FORMAT):
         raise ValueError(f"unknown video format {fmt!r}; expected one of {FORMATS}")
+    if pix_fmt not in PIX_FMTS:
+        raise ValueError(f"unknown raw pixel format {pix_fmt!r}; expected one of {list(PIX_FMTS)}")
     width, height = size_px
     rate = fps_arg(fps)
     duration_s = n_frames / fps
     command = [ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-nostdin", "-y"]
-    command += ["-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", rate]
+    command += ["-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", f"{width}x{height}", "-r", rate]
     command += ["-i", "pipe:0"]
     if audio is not None:
         command += ["-i", str(audio)]
     command += ["-map", "0:v:0"]
+    if bottom_up:
+        command += ["-vf", "vflip"]
     if fmt == "mp4":
         command += ["-c:v", "libx264", "-preset", encode.h264_preset, "-crf", str(encode.crf_h264)]
+        if encode.h264_tune:
+            command += ["-tune", encode.h264_tune]
         command += ["-pix_fmt", "yuv420p", "-movflags", "+faststart"]
+    elif fmt == "webm":
+        command += ["-c:v", "libvpx-vp9", "-deadline", "realtime"]
+        command += ["-cpu-used", str(encode.vp9_cpu_used), "-row-mt", "1", "-lag-in-frames", "0"]
+        command += ["-b:v", "0", "-crf", str(encode.crf_vp9), "-pix_fmt", "yuv420p"]
     else:
-        command += ["-c:v", "libvpx-vp9", "-deadline", "realtime", "-cpu-used", "8"]
-        command += ["-row-mt", "1", "-lag-in-frames", "0", "-b:v", "0", "-crf", str(encode.crf_vp9)]
-        command += ["-pix_fmt", "yuv420p"]
+        command += ["-c:v", "ffv1", "-level", "3", "-pix_fmt", "bgr0"]
+    if encode.threads:
+        command += ["-threads", str(encode.threads)]
     if audio is not None:
-        codec = "aac" if fmt == "mp4" else "libopus"
+        codec = {"mp4": "aac", "webm": "libopus"}.get(fmt, "flac")
         # Pad short audio with silence; -t below cuts long audio: the clip lasts n_frames / fps.
-        command += ["-map", "1:a:0", "-c:a", codec, "-b:a", f"{encode.audio_bitrate_kbps}k"]
+        command += ["-map", "1:a:0", "-c:a", codec]
+        if codec != "flac":
+            command += ["-b:a", f"{encode.audio_bitrate_kbps}k"]
         command += ["-af", "apad"]
     command += ["-r", rate, "-frames:v", str(n_frames), "-t", f"{duration_s:.6f}"]
-    command += ["-f", fmt, str(out_path)]
+    command += ["-f", {"mkv": "matroska"}.get(fmt, fmt), str(out_path)]
     return command
 
 
-class _FfmpegSink:
-    """One ffmpeg process and the thread that feeds it frames from a small queue."""
+class _Shared:
+    """A frame buffer written to several pipes: ``release`` runs once, after the last write."""
 
-    def __init__(self, command: list[str], label: str):
+    def __init__(self, users: int, release: Callable[[], None]):
+        self._users = users
+        self._release = release
+        self._lock = threading.Lock()
+
+    def done(self) -> None:
+        with self._lock:
+            self._users -= 1
+            last = self._users == 0
+        if last:
+            self._release()
+
+
+class _FfmpegSink:
+    """One ffmpeg process and the writer thread that feeds it frames from a bounded queue."""
+
+    def __init__(self, command: list[str], label: str, queue_frames: int):
         self.label = label
         self._stderr = tempfile.TemporaryFile()
         self._process = subprocess.Popen(
             command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=self._stderr
         )
-        self._queue: queue.Queue = queue.Queue(maxsize=8)
-        self._error: BaseException | None = None
+        self._queue: queue.Queue = queue.Queue(maxsize=queue_frames)
+        self.failed = threading.Event()  # set when a write failed: ffmpeg died
         self._thread = threading.Thread(target=self._feed, name=f"ffmpeg-{label}", daemon=True)
         self._thread.start()
 
     def _feed(self):
         try:
-            while (frame := self._queue.get()) is not None:
-                self._process.stdin.write(frame)
-        except BaseException as error:  # a broken pipe: ffmpeg died; its stderr says why
-            self._error = error
-            while self._queue.get() is not None:  # drain so put() never blocks forever
-                pass
+            while (item := self._queue.get()) is not None:
+                data, shared = item
+                try:
+                    self._process.stdin.write(data)
+                finally:
+                    if shared is not None:
+                        shared.done()
+        except BaseException:  # a broken pipe: ffmpeg died; its stderr says why
+            self.failed.set()
+            # Drain, handing buffers back, so that neither put() nor the buffers' owner waits.
+            while (item := self._queue.get()) is not None:
+                if item[1] is not None:
+                    item[1].done()
         finally:
             try:
                 self._process.stdin.close()
             except OSError:
                 pass
 
-    def put(self, frame: memoryview) -> None:
-        self._queue.put(frame)
+    def put(self, data: memoryview, shared: _Shared | None) -> None:
+        self._queue.put((data, shared))
+
+    def _stderr_text(self) -> str:
+        if not self._stderr.closed:
+            self._stderr.seek(0)
+            self._stderr_read = self._stderr.read().decode(errors="replace").strip()
+            self._stderr.close()
+        return self._stderr_read
 
     def finish(self) -> None:
         """Close the input, wait for ffmpeg; raise RuntimeError with its stderr if it failed."""
         self._queue.put(None)
         self._thread.join()
         returncode = self._process.wait()
-        self._stderr.seek(0)
-        stderr = self._stderr.read().decode(errors="replace").strip()
-        self._stderr.close()
-        if returncode != 0 or self._error is not None:
+        stderr = self._stderr_text()
+        if returncode != 0 or self.failed.is_set():
             raise RuntimeError(f"ffmpeg failed writing {self.label} (exit {returncode}): {stderr}")
 
-    def abort(self) -> None:
-        """Stop ffmpeg now (after an error elsewhere)."""
+    def abort(self) -> str:
+        """Stop ffmpeg now (after an error elsewhere), reap it and its writer thread; returns
+        what ffmpeg wrote on stderr."""
         self._process.kill()
-        try:
-            self._queue.put_nowait(None)
+        try:  # the writer drains after the kill breaks its pipe, so this finds room
+            self._queue.put(None, timeout=10)
         except queue.Full:
             pass
         self._process.wait()
-        self._thread.join(timeout=5)
-        self._stderr.close()
+        self._thread.join(timeout=10)
+        return self._stderr_text()
+
+
+class VideoWriter:
+    """Encodes frames into every file in ``outputs`` (format -> path) at once: one ffmpeg per
+    file, each fed by its own writer thread from a queue of ``queue_frames`` frames.
+
+    Frames are C-contiguous uint8 arrays of (height, width, channels) with ``pix_fmt``'s
+    channels (:data:`PIX_FMTS`), rows top first unless ``bottom_up``. :meth:`write` only queues
+    the frame: it must stay unchanged until ``release`` (when given) is called, after the last
+    encoder has read it. Use as a context manager: leaving it by an exception stops every ffmpeg
+    and reaps the processes and threads; :meth:`finish` waits for the files.
+    """
+
+    def __init__(
+        self,
+        outputs: dict[str, Path],
+        *,
+        size_px: tuple[int, int],
+        fps: float,
+        n_frames: int,
+        audio: Path | None = None,
+        encode: EncodeSettings | None = None,
+        pix_fmt: str = "rgb24",
+        bottom_up: bool = False,
+        queue_frames: int = QUEUE_FRAMES,
+    ):
+        if not outputs:
+            raise ValueError("no outputs to encode")
+        if n_frames < 1:
+            raise ValueError(f"n_frames must be at least 1, got {n_frames}")
+        encode = encode or EncodeSettings()
+        width, height = size_px
+        self.frame_shape = (height, width, PIX_FMTS.get(pix_fmt, 0))
+        self.n_frames = n_frames
+        self.queue_frames = queue_frames
+        self.count = 0
+        self._sinks: list[_FfmpegSink] = []
+        try:
+            for fmt, path in outputs.items():
+                command = ffmpeg_command(
+                    fmt,
+                    path,
+                    size_px=size_px,
+                    fps=fps,
+                    n_frames=n_frames,
+                    audio=audio,
+                    encode=encode,
+                    pix_fmt=pix_fmt,
+                    bottom_up=bottom_up,
+                )
+                self._sinks.append(_FfmpegSink(command, f"{fmt} {path}", queue_frames))
+        except BaseException:
+            self.abort()
+            raise
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            self.abort()
+
+    def write(self, frame: np.ndarray, release: Callable[[], None] | None = None) -> None:
+        """Queue ``frame`` for every encoder. Raises ValueError for a wrong shape or one frame
+        too many, RuntimeError (with ffmpeg's message) as soon as an encoder has died."""
+        if frame.shape != self.frame_shape or frame.dtype != np.uint8:
+            raise ValueError(
+                f"frame {self.count} is {frame.shape} {frame.dtype}, expected {self.frame_shape} uint8"
+            )
+        if self.count >= self.n_frames:
+            raise ValueError(f"more than the announced {self.n_frames} frames")
+        for sink in self._sinks:
+            if sink.failed.is_set():
+                sink.finish()  # raises with ffmpeg's stderr
+        data = memoryview(np.ascontiguousarray(frame)).cast("B")
+        shared = _Shared(len(self._sinks), release) if release is not None else None
+        for sink in self._sinks:
+            sink.put(data, shared)
+        self.count += 1
+
+    def finish(self) -> int:
+        """Wait for every file; returns the number of frames written. Raises ValueError when
+        fewer frames than announced came, RuntimeError when an encoder failed."""
+        if self.count != self.n_frames:
+            raise ValueError(f"got {self.count} frames, announced {self.n_frames}")
+        while self._sinks:
+            self._sinks[0].finish()
+            self._sinks.pop(0)
+        return self.count
+
+    def abort(self) -> None:
+        """Stop every encoder now; safe to call twice."""
+        while self._sinks:
+            self._sinks.pop().abort()
 
 
 def encode_video(
@@ -155,59 +309,43 @@ def encode_video(
     ``outputs`` (format -> path, formats from :data:`FORMATS`) at ``fps``, muxing ``audio``
     (any file ffmpeg reads, e.g. WAV) when given, from one pass over the frames.
 
-    Exactly ``n_frames`` frames must come; ``on_frame(index, frame)`` is called for each.
-    Returns the number of frames written. Raises ValueError for a wrong frame count or shape,
-    RuntimeError with ffmpeg's message when an encoder fails; on any error every ffmpeg process
-    is stopped (the caller removes the partial files).
+    Exactly ``n_frames`` frames must come; ``on_frame(index, frame)`` is called for each. Each
+    frame must stay unchanged after it is yielded (a new array per frame, as
+    :meth:`renderer.render.HeadRenderer.frames` gives). Returns the number of frames written.
+    Raises ValueError for a wrong frame count or shape, RuntimeError with ffmpeg's message when
+    an encoder fails; on any error every ffmpeg process is stopped (the caller removes the
+    partial files).
     """
     if not outputs:
         raise ValueError("no outputs to encode")
     if n_frames < 1:
         raise ValueError(f"n_frames must be at least 1, got {n_frames}")
-    encode = encode or EncodeSettings()
-    sinks: list[_FfmpegSink] = []
-    count = 0
+    writer = None
     try:
-        shape = None
-        for frame in frames:
-            if shape is None:
-                shape = frame.shape
+        for index, frame in enumerate(frames):
+            if writer is None:
                 if frame.ndim != 3 or frame.shape[2] != 3 or frame.dtype != np.uint8:
                     raise ValueError(
                         f"frames must be (H, W, 3) uint8, got {frame.shape} {frame.dtype}"
                     )
-                size = (frame.shape[1], frame.shape[0])
-                for fmt, path in outputs.items():
-                    command = ffmpeg_command(
-                        fmt,
-                        path,
-                        size_px=size,
-                        fps=fps,
-                        n_frames=n_frames,
-                        audio=audio,
-                        encode=encode,
-                    )
-                    sinks.append(_FfmpegSink(command, f"{fmt} {path}"))
-            elif frame.shape != shape:
-                raise ValueError(f"frame {count} has shape {frame.shape}, the first had {shape}")
-            if count >= n_frames:
-                raise ValueError(f"more than the announced {n_frames} frames")
-            data = memoryview(np.ascontiguousarray(frame)).cast("B")
-            for sink in sinks:
-                sink.put(data)
+                writer = VideoWriter(
+                    outputs,
+                    size_px=(frame.shape[1], frame.shape[0]),
+                    fps=fps,
+                    n_frames=n_frames,
+                    audio=audio,
+                    encode=encode,
+                )
+            writer.write(frame)
             if on_frame is not None:
-                on_frame(count, frame)
-            count += 1
-        if count != n_frames:
-            raise ValueError(f"got {count} frames, announced {n_frames}")
-        while sinks:
-            sinks[0].finish()
-            sinks.pop(0)
+                on_frame(index, frame)
+        if writer is None:
+            raise ValueError(f"got 0 frames, announced {n_frames}")
+        return writer.finish()
     except BaseException:
-        for sink in sinks:
-            sink.abort()
+        if writer is not None:
+            writer.abort()
         raise
-    return count
 
 
 @dataclass(frozen=True)
