@@ -1,0 +1,65 @@
+"""Batches of clips across worker processes: every job rendered, a failing job reported."""
+
+import numpy as np
+import pytest
+
+from renderer.batch import ClipJob, render_clips
+from renderer.render import RenderSettings
+from renderer.video import probe_video
+from synthesis.motion.files import save_motion
+from synthesis.motion.maths import Motion
+
+SMALL = RenderSettings(size_px=64)
+
+
+def yaw(n_frames: int, degrees: float) -> Motion:
+    data = np.zeros((n_frames, 6), dtype=np.float32)
+    data[:, 2] = np.linspace(0, degrees, n_frames)
+    return Motion(data, 25)
+
+
+@pytest.mark.slow
+def test_every_job_is_rendered_and_a_failing_job_is_reported_without_losing_the_others(tmp_path):
+    not_audio = tmp_path / "noise.wav"
+    not_audio.write_text("this is not a wav file")
+    motion_file = tmp_path / "from_file.npz"
+    save_motion(motion_file, yaw(12, -20))
+    jobs = [
+        ClipJob(yaw(10, 20), tmp_path / "a", stem="left", settings=SMALL),
+        ClipJob(yaw(20, 10), tmp_path / "a", stem="bad", audio=not_audio, settings=SMALL),
+        ClipJob(motion_file, tmp_path / "b", stem="from_file", settings=SMALL, poster="rest"),
+        ClipJob(yaw(30, 5), tmp_path / "b", stem="long", formats=("mp4",), settings=SMALL),
+    ]
+    seen = []
+    results = render_clips(jobs, workers=2, progress=lambda d, t, r: seen.append((d, t)))
+
+    assert [r.job for r in results] == jobs  # in the caller's order, longest started first
+    assert [r.ok for r in results] == [True, False, True, True]
+    assert "ffmpeg failed" in results[1].error and "noise.wav" in results[1].error
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == [
+        "left.mp4",
+        "left.png",
+        "left.webm",
+    ]
+    for result, n_frames in ((results[0], 10), (results[2], 12), (results[3], 30)):
+        assert result.clip.n_frames == n_frames
+        for path in (result.clip.mp4, result.clip.webm):
+            if path is not None:
+                assert probe_video(path).n_frames == n_frames
+    assert results[3].clip.webm is None
+    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+
+
+@pytest.mark.slow
+def test_jobs_from_a_generator_start_as_they_come(tmp_path):
+    def jobs():
+        for i in range(3):
+            yield ClipJob(yaw(5 + i, 10), tmp_path, stem=f"c{i}", formats=("mp4",), settings=SMALL)
+
+    results = render_clips(jobs(), workers=2, llvmpipe_threads=1)
+    assert [r.clip.n_frames for r in results] == [5, 6, 7]
+
+
+def test_render_clips_rejects_no_workers(tmp_path):
+    with pytest.raises(ValueError, match="workers"):
+        render_clips([], workers=0)

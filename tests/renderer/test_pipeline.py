@@ -1,0 +1,119 @@
+"""The concurrent render-and-encode path: the same frames as a serial render, valid files, and a
+clean stop when an encoder dies in the middle of a clip."""
+
+import os
+import signal
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+from renderer.clip import encode_motion, render_clip
+from renderer.render import HeadRenderer, RenderSettings
+from renderer.video import QUEUE_FRAMES, VideoWriter, ffmpeg_exe, probe_video
+from synthesis.motion.maths import Motion
+
+SMALL = RenderSettings(size_px=96)
+
+
+def turning(n_frames: int, fps: float = 25) -> Motion:
+    """Every frame a different pose: a nod and a shake."""
+    t_s = np.arange(n_frames) / fps
+    data = np.zeros((n_frames, 6), dtype=np.float32)
+    data[:, 0] = 15 * np.sin(2 * np.pi * t_s)
+    data[:, 2] = 30 * np.sin(2 * np.pi * 0.5 * t_s)
+    data[:, 1] = np.linspace(0, 8, n_frames)  # a slow roll: no two frames alike
+    return Motion(data, fps)
+
+
+def decode_rgb(path, size_px: int) -> np.ndarray:
+    """Every frame of a video as (N, H, W, 3) uint8 RGB."""
+    raw = subprocess.run(
+        [ffmpeg_exe(), "-loglevel", "error", "-i", str(path)]
+        + ["-f", "rawvideo", "-pix_fmt", "rgb24", "pipe:1"],
+        check=True,
+        capture_output=True,
+    ).stdout
+    return np.frombuffer(raw, np.uint8).reshape(-1, size_px, size_px, 3)
+
+
+def ffmpeg_children() -> list[int]:
+    """Process ids of this process's children that are ffmpeg (zombies included)."""
+    pids = []
+    for task in os.listdir("/proc/self/task"):
+        with open(f"/proc/self/task/{task}/children") as children:
+            pids += [int(pid) for pid in children.read().split()]
+    return [pid for pid in pids if "ffmpeg" in open(f"/proc/{pid}/cmdline").read()]
+
+
+def writer_threads() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name.startswith("ffmpeg-") and t.is_alive()]
+
+
+@pytest.mark.slow
+def test_the_concurrent_path_encodes_exactly_the_frames_of_a_serial_render(tmp_path):
+    # More frames than the ring holds, and two encoders reading every buffer: a buffer handed
+    # back too early would show up as a wrong frame in the lossless file.
+    n_frames = 3 * (QUEUE_FRAMES + 2)
+    motion = turning(n_frames)
+    with HeadRenderer(SMALL) as renderer:
+        serial = np.stack(list(renderer.frames(motion)))
+        outputs = {"mkv": tmp_path / "lossless.mkv", "mp4": tmp_path / "clip.mp4"}
+        assert encode_motion(renderer, motion, outputs) == n_frames
+    decoded = decode_rgb(outputs["mkv"], 96)
+    assert decoded.shape == serial.shape
+    np.testing.assert_array_equal(decoded, serial)
+    assert len({frame.tobytes() for frame in serial}) == n_frames  # every frame differs
+    assert probe_video(outputs["mp4"]).n_frames == n_frames
+
+
+@pytest.mark.slow
+def test_clips_are_yuv420p_h264_with_faststart_and_vp9(tmp_path):
+    clip = render_clip(turning(20), tmp_path, settings=SMALL)
+    for path, codec in ((clip.mp4, "h264"), (clip.webm, "vp9")):
+        log = subprocess.run(
+            [ffmpeg_exe(), "-hide_banner", "-i", str(path)], capture_output=True, text=True
+        ).stderr
+        assert f"Video: {codec}" in log and "yuv420p" in log
+    data = clip.mp4.read_bytes()
+    assert 0 < data.index(b"moov") < data.index(b"mdat")  # faststart: the index comes first
+
+
+@pytest.mark.slow
+def test_an_encoder_dying_mid_clip_stops_the_clip_and_leaves_nothing(tmp_path):
+    out = tmp_path / "out"
+    killed = []
+
+    def kill_one_encoder(done, total):
+        if done == 5:
+            victim = ffmpeg_children()[-1]
+            os.kill(victim, signal.SIGKILL)
+            killed.append(victim)
+
+    with pytest.raises(RuntimeError, match="ffmpeg failed"):
+        render_clip(turning(150), out, settings=SMALL, progress=kill_one_encoder)
+    assert killed
+    assert list(out.iterdir()) == []  # no final names, no temporary files
+    assert ffmpeg_children() == []  # every ffmpeg reaped, the killed one and the other
+    assert writer_threads() == []
+
+
+def test_the_writer_refuses_frames_of_the_wrong_shape_and_stops_its_encoders(tmp_path):
+    with pytest.raises(ValueError, match=r"frame 0 is \(8, 8, 3\)"):
+        with VideoWriter({"mp4": tmp_path / "x.mp4"}, size_px=(16, 16), fps=25, n_frames=2) as w:
+            w.write(np.zeros((8, 8, 3), np.uint8))
+    assert ffmpeg_children() == []
+    assert writer_threads() == []
+
+
+def test_the_writer_hands_each_buffer_back_once_every_encoder_has_it(tmp_path):
+    released = []
+    outputs = {"mp4": tmp_path / "x.mp4", "webm": tmp_path / "x.webm"}
+    frames = [np.full((16, 16, 3), i * 20, np.uint8) for i in range(6)]
+    with VideoWriter(outputs, size_px=(16, 16), fps=25, n_frames=6) as writer:
+        for index, frame in enumerate(frames):
+            writer.write(frame, release=lambda index=index: released.append(index))
+        assert writer.finish() == 6
+    assert sorted(released) == list(range(6))
+    assert probe_video(outputs["webm"]).n_frames == 6
