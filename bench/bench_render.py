@@ -234,7 +234,8 @@ def main():
         batch_child(Path(corpus), args.models, args.batch_child)
         return
     if not args.no_batch and not corpus:
-        parser.error("the 36 stimuli need --corpus or HEADMOTION_CORPUS (or pass --no-batch)")
+        print("no corpus (--corpus or HEADMOTION_CORPUS): the 36 stimuli are skipped")
+        args.no_batch = True
 
     from renderer.render import RenderSettings
     from renderer.video import encode_video
