@@ -269,7 +269,7 @@ class _HeadShaderCache(ShaderProgramCache):
 def _read_color_only(gl_renderer, out: np.ndarray) -> np.ndarray:
     """Replacement for pyrender 0.1.45's ``Renderer._read_main_framebuffer``: resolve the
     multisampled colour buffer and read it into ``out``, a preallocated C-contiguous (H, W, 4)
-    uint8 array, as OpenGL holds it (RGBA, bottom row first). It skips the depth read and its
+    or (H, W, 3) uint8 array, as OpenGL holds it (RGBA or RGB, bottom row first). It skips the depth read and its
     linearisation (a third of a frame on llvmpipe, and a video never uses it), and reads RGBA
     into a reused array: Mesa copies RGBA rows as they are where RGB takes a per-pixel
     conversion, and no new buffer is allocated per frame (measured in ``docs/encoding.md``)."""
@@ -280,7 +280,8 @@ def _read_color_only(gl_renderer, out: np.ndarray) -> np.ndarray:
         0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR
     )
     GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb)
-    GL.glReadPixels(0, 0, width, height, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, out)
+    pixel_format = GL.GL_RGBA if out.shape[2] == 4 else GL.GL_RGB
+    GL.glReadPixels(0, 0, width, height, pixel_format, GL.GL_UNSIGNED_BYTE, out)
     return out
 
 
@@ -347,10 +348,17 @@ class HeadRenderer:
         """Draw one frame (pose as in :meth:`render`) into ``out``, a C-contiguous
         :attr:`raw_shape` uint8 array, as OpenGL holds it: RGBA, row 0 at the bottom
         (:func:`upright` views it the right way up). Returns ``out``; allocates and copies
-        nothing, so a caller can cycle a few reused arrays through an encoder."""
+        nothing, so a caller can cycle a few reused arrays through an encoder. An (H, W, 3)
+        ``out`` gets RGB instead (Mesa reads RGB slower, but dropping alpha afterwards in numpy
+        is slower still: what :meth:`render` uses)."""
         if self._offscreen is None:
             raise RuntimeError("this HeadRenderer is closed")
-        if out.shape != self.raw_shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
+        size = self.settings.size_px
+        if (
+            out.shape not in ((size, size, 4), (size, size, 3))
+            or out.dtype != np.uint8
+            or not out.flags.c_contiguous
+        ):
             raise ValueError(f"out must be a C-contiguous {self.raw_shape} uint8 array")
         pose = head_pose(rotation_deg, translation_mm)
         self.scene.set_pose(self._head_node, pose)
@@ -367,7 +375,8 @@ class HeadRenderer:
         else:  # OSMesa without framebuffer objects: pyrender reads the window's buffer
             self._gl.render(self.scene, flags)
             out[::-1, :, :3] = self._gl.read_color_buf()
-            out[..., 3] = 255
+            if out.shape[2] == 4:
+                out[..., 3] = 255
         return out
 
     def render(self, rotation_deg, translation_mm=None, *, unlit: bool = False) -> np.ndarray:
@@ -375,9 +384,9 @@ class HeadRenderer:
         translated by ``translation_mm`` (tx, ty, tz). ``unlit`` draws each part in its exact
         flat colour (for finding parts by colour). Returns a new (size_px, size_px, 3) uint8."""
         if getattr(self, "_scratch", None) is None:
-            self._scratch = np.empty(self.raw_shape, np.uint8)
+            self._scratch = np.empty((self.settings.size_px, self.settings.size_px, 3), np.uint8)
         raw = self.render_into(self._scratch, rotation_deg, translation_mm, unlit=unlit)
-        return np.ascontiguousarray(upright(raw))
+        return np.ascontiguousarray(raw[::-1])  # whole rows: a fast copy, unlike dropping alpha
 
     def poses(self, motion) -> Iterator[tuple[np.ndarray, np.ndarray | None]]:
         """``(rotation_deg, translation_mm or None)`` for each row of a motion: translations
