@@ -115,3 +115,18 @@ def production_database_is_postgresql(app_configs, **kwargs):
             id="headmotion.W002",
         )
     ]
+
+
+@register()
+def real_viewing_clock_in_production(app_configs, **kwargs):
+    scale = getattr(settings, "SURVEY_VIEWING_CLOCK_SCALE", 1.0)
+    if not getattr(settings, "PRODUCTION", False) or scale == 1.0:
+        return []
+    return [
+        Error(
+            f"HEADMOTION_VIEWING_CLOCK_SCALE is {scale:g} in production: the server would count "
+            "a clip as watched after a fraction of its length.",
+            hint="Unset HEADMOTION_VIEWING_CLOCK_SCALE; it is for bench/load and the fault tests.",
+            id="headmotion.E005",
+        )
+    ]

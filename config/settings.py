@@ -8,7 +8,7 @@ from csp.constants import NONE, SELF
 
 from django.core.exceptions import ImproperlyConfigured
 
-from config.env import env_bool, env_choice, env_int, env_list, env_str
+from config.env import env_bool, env_choice, env_float, env_int, env_list, env_str
 from synthesis import paths
 
 BASE_DIR = Path(__file__).resolve().parent.parent
@@ -89,6 +89,10 @@ DATABASES = {
     "default": dj_database_url.parse(
         env_str("DATABASE_URL", "") or f"sqlite:///{VAR_DIR / 'db.sqlite3'}",
         conn_max_age=env_int("DATABASE_CONN_MAX_AGE", 0),
+        # A kept connection (DATABASE_CONN_MAX_AGE > 0) is tested before a request uses it, so
+        # one that a database restart killed is replaced instead of failing that request
+        # (tests/load/test_faults.py restarts PostgreSQL under load).
+        conn_health_checks=True,
     )
 }
 if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
@@ -178,6 +182,14 @@ LOGGING = {
     },
     "root": {"handlers": ["stderr"], "level": "WARNING"},
 }
+
+# Bench and test only: the viewing clock runs this many times faster than real time, so that a
+# load run (bench/load) or a fault test can play a page's clips "to their end" in a fraction of
+# their length and still pass evaluation.viewing's rule. The production profile refuses any
+# value but 1 (system check headmotion.E005).
+SURVEY_VIEWING_CLOCK_SCALE = env_float("HEADMOTION_VIEWING_CLOCK_SCALE", 1.0, minimum=1.0)
+if PRODUCTION and SURVEY_VIEWING_CLOCK_SCALE != 1.0:
+    raise ImproperlyConfigured("HEADMOTION_VIEWING_CLOCK_SCALE is for benchmarks and tests only.")
 
 # The survey: mute the clips' audio (the browser tests run headless without a sound device).
 SURVEY_MUTE_CLIPS = env_bool("SURVEY_MUTE_CLIPS", False)

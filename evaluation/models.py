@@ -6,6 +6,7 @@ primary key or a condition name (see docs/architecture.md, Contracts: stimulus f
 
 from datetime import UTC
 
+from django.conf import settings
 from django.db import models
 from django.db.models import Q
 from django.urls import reverse
@@ -549,7 +550,10 @@ class PageView(models.Model):
         return viewing.Page(tuple(seen), self.seconds_since(timezone.now()))
 
     def seconds_since(self, moment) -> float:
-        return (moment - self.first_shown_at).total_seconds()
+        """Viewing-clock seconds from the first showing to ``moment``: real seconds, unless a
+        bench or test sets SURVEY_VIEWING_CLOCK_SCALE (refused in production)."""
+        real_s = (moment - self.first_shown_at).total_seconds()
+        return real_s * settings.SURVEY_VIEWING_CLOCK_SCALE
 
     def record_play(self, clip, kind: str, play: int) -> None:
         """A play's start or end of ``clip`` (a stimulus or an attention check), timed by the
