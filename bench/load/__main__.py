@@ -40,6 +40,7 @@ class Outcome:
     server_cpu_s: float
     client_cpu_s: float
     failed: list  # participants that did not finish, with why
+    load_before: float = 0.0  # the machine's 1-minute load average as the run began
 
     @property
     def ok(self) -> bool:
@@ -90,11 +91,12 @@ def load_run(
     try:
         info = server.prepare(manifest)
         server.start()
+        load_before = os.getloadavg()[0]
         run, wall_s, server_cpu_s, client_cpu_s, failed = asyncio.run(
             drive(server, info, participants, ramp_s, during)
         )
         check = server.verify(run.ledger.to_json())
-        return Outcome(run, check, wall_s, server_cpu_s, client_cpu_s, failed)
+        return Outcome(run, check, wall_s, server_cpu_s, client_cpu_s, failed, load_before)
     finally:
         server.close()
 
@@ -112,24 +114,36 @@ def study_manifest() -> Path:
     return manifest
 
 
+def cpu_note(outcome: Outcome) -> str:
+    """Where the CPU time went, per request, and how busy the machine was besides."""
+    cores = os.cpu_count() or 1
+    requests = max(len(outcome.run.samples), 1)
+    return (
+        f"CPU: gunicorn {outcome.server_cpu_s:.0f} s ({outcome.server_cpu_s / outcome.wall_s:.2f}"
+        f" cores, {1000 * outcome.server_cpu_s / requests:.1f} ms a request), the load generator "
+        f"{outcome.client_cpu_s:.0f} s ({outcome.client_cpu_s / outcome.wall_s:.2f} cores), of "
+        f"the machine's {cores}; load average {outcome.load_before:.1f} at the start, "
+        f"{os.getloadavg()[0]:.1f} at the end (other jobs count in it)."
+    )
+
+
 def limit_note(outcome: Outcome, database: str) -> str:
     """What bounded the run, from where the CPU time went."""
     cores = os.cpu_count() or 1
     busy = (outcome.server_cpu_s + outcome.client_cpu_s) / outcome.wall_s
-    server_share = outcome.server_cpu_s / outcome.wall_s
-    text = (
-        f"CPU: gunicorn used {server_share:.2f} cores, the load generator "
-        f"{outcome.client_cpu_s / outcome.wall_s:.2f}, of the machine's {cores}"
-        f" ({busy / cores:.0%} of it; other jobs on the machine are not counted)."
-    )
+    if outcome.load_before > 1.5 * cores:
+        return (
+            "The machine was busy with other jobs (load average above its cores): this run "
+            "measures the share of CPU the server got, not the server; rerun on a quiet machine."
+        )
     if busy >= 0.8 * cores:
-        return text + " Limited by CPU: the server's Python work per request."
+        return "Limited by CPU: the server's Python work per request (and the load generator's)."
     if database == "sqlite":
-        return text + (
-            " The CPU was not saturated: requests wait, most likely on SQLite's single writer "
+        return (
+            "The CPU was not saturated: requests wait, most likely on SQLite's single writer "
             "lock (every clip report and submit writes)."
         )
-    return text + " The CPU was not saturated: requests wait on the database or the network."
+    return "The CPU was not saturated: requests wait on the database or the network."
 
 
 def report(outcome: Outcome, args, command: str) -> str:
@@ -141,8 +155,7 @@ def report(outcome: Outcome, args, command: str) -> str:
         f"database: {'PostgreSQL' if args.database else 'SQLite (WAL)'}; gunicorn 2 workers x "
         f"4 threads on 127.0.0.1; mode {args.mode}; viewing clock x{args.clock_scale:g}; "
         f"participant rate limit ({RATE_LIMIT_VARIABLE}) {rate_limit}",
-        f"{args.participants} participants in {outcome.wall_s:.1f} s "
-        f"(machine load average {os.getloadavg()[0]:.1f} at the end)",
+        f"{args.participants} participants in {outcome.wall_s:.1f} s",
         "",
         stats.table(rows, outcome.wall_s),
         "",
@@ -158,6 +171,7 @@ def report(outcome: Outcome, args, command: str) -> str:
         ))  # fmt: skip
     if outcome.failed:
         lines += ["participants that did not finish:", *outcome.failed[:10]]
+    lines.append(cpu_note(outcome))
     if args.mode == "closed":
         total = sum(r.count for r in rows)
         lines.append(f"capacity: {total / outcome.wall_s:.0f} requests/s. " + limit_note(
