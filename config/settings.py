@@ -112,6 +112,10 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
+# Sessions in the database, as Django's default, but a database outage while saving one answers
+# 500 rather than 400 (evaluation/sessions.py says why).
+SESSION_ENGINE = "evaluation.sessions"
+
 # Admin login throttled (django-axes): the sixth wrong password for one username from one address
 # locks that pair out for 15 minutes (a right password too) and answers 429; a success resets the
 # count. Failures are rows in the database (axes' own tables), so every gunicorn worker sees them.

@@ -7,6 +7,7 @@ server (or the database) is back, seeing errors and retries on the way.
 
 import asyncio
 import json
+import re
 
 import pytest
 
@@ -15,6 +16,7 @@ from bench.load.__main__ import load_run
 PARTICIPANTS = 8
 CLOCK_SCALE = 20
 PAGES = 3
+BLAMED_ON_THE_BROWSER = re.compile(r"(participant page|clip report|media|start) answered 4")
 
 
 def _pages_acknowledged(run) -> int:
@@ -94,6 +96,11 @@ def test_a_database_restart_under_load_costs_retries_not_data(small_manifest, th
 
     print("client errors (retried):", dict(outcome.run.errors))
     assert seen["errors_while_down"] > 0  # the clients saw the database go
+    # The outage answers 500 (retried), never 400 as if the browser had erred (it did, through
+    # Django's session store, before evaluation/sessions.py). A page refused by the viewing rule
+    # (400) after a retried play report is the server deciding, and allowed.
+    blamed = [what for what in outcome.run.errors if BLAMED_ON_THE_BROWSER.search(what)]
+    assert blamed == []
     _assert_nothing_lost(outcome.check)
     assert outcome.failed == []
     assert outcome.check["complete"] == PARTICIPANTS
