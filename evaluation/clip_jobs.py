@@ -10,10 +10,10 @@ How a clip gets from a submission to a participant's page:
    :func:`stimuli.pipeline.make_clip`, copies the finished files into storage under ``jobs/``
    (never served: the survey serves a clip only through a Stimulus row) and marks the job
    rendered.
-3. ``publish_phrase`` runs when every clip of the phrase is rendered: it pads the phrase's clips
-   to one byte size per kind (:func:`evaluation.importing.equalised_copies`, so that no size
-   names a condition), saves the padded copies under random names and creates the Stimulus rows
-   in one transaction. Until then nothing of the phrase's new clips is served.
+3. ``publish_phrase`` runs when every clip of the phrase is rendered: through the importer's
+   storing path (:func:`evaluation.importing.add_phrases`) it pads the phrase's clips to one
+   byte size per kind (so that no size names a condition), saves the padded copies under
+   random names and creates the Stimulus rows in one transaction. Until then nothing of the phrase's new clips is served.
 
 A killed worker leaves a job "running" with an old heartbeat and at worst unreferenced files in
 storage, never a Stimulus row with a partial file; ``evaluation.tasks.retry`` runs it again. Every run carries the
@@ -31,7 +31,7 @@ from django.db import transaction
 from django.utils import timezone
 
 from evaluation import importing, ordering
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, Stimulus
+from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase
 from stimuli import pipeline
 from stimuli.manifest import ManifestError, ManifestSpec, PhraseSpec, StimulusSpec
 from synthesis import paths
@@ -315,10 +315,11 @@ def _render(job: ClipJob) -> None:
 def publish_phrase(phrase_id: int) -> bool:
     """Publish the phrase's rendered clips when all its jobs are rendered; True if this call did.
 
-    The phrase's clips, new ones and those already published (their conditions not re-made),
-    are padded together to one byte size per kind and stored as new files, and the Stimulus rows
-    are created or updated in one transaction. Raises JobError when the phrase's clips differ in
-    length by more than a frame, or when published clips would change under existing responses.
+    Through the importer's storing path (:func:`evaluation.importing.add_phrases`): the new clips
+    and those the phrase already has are padded together to one byte size per kind, and the
+    Stimulus rows are created or updated in one transaction, with the jobs marked done. Raises
+    JobError when the phrase's clips differ in length by more than a frame, or when the
+    experiment already has responses.
     """
     phrase = Phrase.objects.select_related("experiment").get(pk=phrase_id)
     jobs = list(phrase.clip_jobs.select_related("condition"))
@@ -327,58 +328,57 @@ def publish_phrase(phrase_id: int) -> bool:
         j.status not in (ClipJob.Status.RENDERED, ClipJob.Status.DONE) for j in jobs
     ):
         return False
-    remade = {j.condition_id for j in pending}
-    kept = [s for s in phrase.stimuli.select_related("condition") if s.condition_id not in remade]
-    saved: list[str] = []
     with tempfile.TemporaryDirectory(prefix="publish-") as folder:
-        folder = Path(folder)
-        sources = [(j.condition.name, j.staged) for j in pending]
-        sources += [(s.condition.name, _files_of(s)) for s in kept]
         specs = [
-            _stimulus_spec(name, files, folder / str(i)) for i, (name, files) in enumerate(sources)
+            _stimulus_spec(j.condition.name, j.staged, Path(folder, str(i)))
+            for i, j in enumerate(pending)
         ]
+        # No text, timings or audio: the phrase keeps its own.
+        phrase_spec = PhraseSpec(phrase.key, "", [], None, specs)
         spec = ManifestSpec(
             slug=phrase.experiment.slug, title="", instructions="", scale="study",
             slider_start=50, phrases_per_participant=1, completion_url="", conditions=[],
-            phrases=[PhraseSpec(phrase.key, phrase.text, phrase.timings, None, specs)],
+            phrases=[phrase_spec],
         )  # fmt: skip
         try:
             probes = importing.probe_phrases(spec)
+            importing.check_padding([phrase_spec])
         except ManifestError as error:
             raise JobError(f"phrase {phrase.key}: " + "; ".join(error.problems)) from None
-        (folder / "padded").mkdir()
-        copies = importing.equalised_copies(spec, folder / "padded")
-        stored = {}
-        try:
-            for s in specs:
-                token = ordering.new_token()
-                stored[s.condition] = {"token": token}
-                for kind, suffix in KINDS:
-                    copy = copies.get((0, s.condition, kind))
-                    if copy is not None:
-                        name = _save(copy, f"stimuli/{token}{suffix}")
-                        saved.append(name)
-                        stored[s.condition][kind] = name
-            with transaction.atomic():
-                if not _store(phrase, pending, kept, stored, probes):
-                    raise _AlreadyPublished
-        except _AlreadyPublished:
-            for name in saved:
-                default_storage.delete(name)
-            return False
-        except BaseException:
-            for name in saved:
-                default_storage.delete(name)
-            raise
+        _check_lengths(phrase, pending, probes)
+        with transaction.atomic():
+            Phrase.objects.select_for_update().filter(pk=phrase.pk).first()
+            current = dict(
+                ClipJob.objects.filter(phrase=phrase, status=ClipJob.Status.RENDERED).values_list(
+                    "pk", "attempt"
+                )
+            )
+            if any(current.get(j.pk) != j.attempt for j in pending):
+                return False  # another worker published it, or a job was retried meanwhile
+            try:
+                importing.add_phrases(phrase.experiment, [phrase_spec], probes)
+            except importing.ImportRefused as error:
+                raise JobError(f"phrase {phrase.key}: {error}") from None
+            ClipJob.objects.filter(pk__in=[j.pk for j in pending]).update(
+                status=ClipJob.Status.DONE, staged={}
+            )
+            staged = [name for j in pending for name in j.staged.values()]
+            transaction.on_commit(lambda: [default_storage.delete(n) for n in staged])
     return True
 
 
-class _AlreadyPublished(Exception):
-    """Another worker published the phrase first."""
-
-
-def _files_of(stimulus: Stimulus) -> dict:
-    return {kind: getattr(stimulus, kind).name for kind, _ in KINDS if getattr(stimulus, kind)}
+def _check_lengths(phrase: Phrase, pending, probes) -> None:
+    """JobError when a new clip and a clip the phrase keeps differ by more than one frame."""
+    remade = {j.condition_id for j in pending}
+    counts = {name: n for (_, name, kind), (n, _) in probes.items() if kind == "mp4"}
+    for stimulus in phrase.stimuli.select_related("condition"):
+        if stimulus.condition_id not in remade:
+            counts[stimulus.condition.name] = stimulus.frame_count
+    if counts and max(counts.values()) - min(counts.values()) > 1:
+        listing = ", ".join(f"{name}={n}" for name, n in counts.items())
+        raise JobError(
+            f"phrase {phrase.key}: its clips differ by more than one frame ({listing} frames)"
+        )
 
 
 def _stimulus_spec(condition: str, names: dict, folder: Path) -> StimulusSpec:
@@ -387,49 +387,6 @@ def _stimulus_spec(condition: str, names: dict, folder: Path) -> StimulusSpec:
         if names.get(kind):
             local[kind] = _local(names[kind], folder)
     return StimulusSpec(condition, local["mp4"], local.get("webm"), local.get("poster"))
-
-
-def _store(phrase: Phrase, pending, kept, stored: dict, probes: dict) -> bool:
-    """The Stimulus rows of the phrase's new files; False when its jobs changed meanwhile."""
-    Phrase.objects.select_for_update().filter(pk=phrase.pk).first()
-    current = {
-        j.pk: j.attempt
-        for j in ClipJob.objects.filter(phrase=phrase, status=ClipJob.Status.RENDERED)
-    }
-    if any(current.get(j.pk) != j.attempt for j in pending):
-        return False
-    old_files = []
-    if phrase.experiment.has_responses() and phrase.stimuli.exists():
-        raise JobError(
-            f"phrase {phrase.key}: the experiment has responses, so its published clips "
-            "cannot change; make the clips in a new experiment"
-        )
-    by_condition = {s.condition_id: s for s in phrase.stimuli.all()}
-    for job in pending:
-        stimulus = by_condition.get(job.condition_id) or Stimulus(
-            phrase=phrase, condition=job.condition
-        )
-        old_files += _files_of(stimulus).values() if stimulus.pk else []
-        _assign(stimulus, stored[job.condition.name], probes[(0, job.condition.name, "mp4")])
-        old_files += job.staged.values()
-    for stimulus in kept:
-        old_files += _files_of(stimulus).values()
-        _assign(stimulus, stored[stimulus.condition.name], None)
-    ClipJob.objects.filter(pk__in=[j.pk for j in pending]).update(
-        status=ClipJob.Status.DONE, staged={}
-    )
-    transaction.on_commit(lambda: [default_storage.delete(n) for n in old_files])
-    return True
-
-
-def _assign(stimulus: Stimulus, files: dict, probe) -> None:
-    stimulus.token = files["token"]
-    stimulus.mp4.name = files["mp4"]
-    stimulus.webm.name = files.get("webm", "")
-    stimulus.poster.name = files.get("poster", "")
-    if probe is not None:
-        stimulus.frame_count, stimulus.duration_s = probe
-    stimulus.save()
 
 
 # The study's experiment (make demo) ---------------------------------------------------------
