@@ -13,6 +13,7 @@ from django.urls import path, reverse
 from django.utils.html import format_html, format_html_join
 
 from evaluation import readiness, upload_admin
+from evaluation.admin_tasks import ClipTasksAdmin
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -66,7 +67,7 @@ class ExperimentForm(forms.ModelForm):
 
 
 @admin.register(Experiment)
-class ExperimentAdmin(admin.ModelAdmin):
+class ExperimentAdmin(ClipTasksAdmin, admin.ModelAdmin):
     form = ExperimentForm
     # Django 6's default for a return link typed without a scheme; silences its warning now.
     formfield_overrides = {models.URLField: {"assume_scheme": "https"}}
