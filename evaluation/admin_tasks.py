@@ -1,5 +1,6 @@
 """The experiment's clip tasks in the admin: submit phrases as text or motion files, watch the
-tasks run, retry a failed one, and choose what makes each condition's motion.
+tasks run, retry a failed one, choose what makes each condition's motion, and give the
+experiment a head mesh of its own.
 
 Pages under ``/admin/evaluation/experiment/<id>/tasks/``; :class:`ClipTasksAdmin` adds them to
 ``ExperimentAdmin``. Clips are made by background tasks (``evaluation.tasks``) in worker
@@ -15,16 +16,19 @@ from django import forms
 from django.conf import settings
 from django.contrib import admin, messages
 from django.core.exceptions import PermissionDenied
+from django.core.files.storage import default_storage
 from django.db import transaction
 from django.shortcuts import get_object_or_404, redirect
 from django.template.response import TemplateResponse
 from django.urls import path, reverse
+from django.utils import timezone
 from django.utils.decorators import method_decorator
 from django.utils.html import format_html
 from django.views.decorators.http import require_POST
 
-from evaluation import clip_jobs, tasks
-from evaluation.models import ClipJob, ConditionMotion, Experiment
+from evaluation import clip_jobs, ordering, tasks
+from evaluation.models import ClipJob, ConditionMotion, Experiment, ExperimentHead
+from renderer.mesh import AXES, FORMATS, UNITS_M
 from stimuli import pipeline
 from synthesis import paths
 from synthesis.motion.files import SUFFIXES as MOTION_SUFFIXES
@@ -122,6 +126,77 @@ class ConditionModelsForm(forms.Form):
             )
 
 
+class HeadMeshForm(forms.Form):
+    """A head mesh file and how to place it; checked with :func:`renderer.mesh.load_head`."""
+
+    mesh = forms.FileField(
+        label="head mesh",
+        help_text="One file: GLB (or a glTF with its data embedded), OBJ or PLY, at most "
+        "300 000 faces. An OBJ's .mtl and textures cannot come with it: to keep its materials, "
+        "export the mesh as GLB (Blender: File > Export > glTF 2.0, .glb).",
+    )
+    pivot = forms.CharField(
+        required=False,
+        help_text="x y z: the point the head turns about (the top of the neck), in the file's "
+        "coordinates and units. Empty: a quarter of the mesh's height above its lowest point.",
+    )
+    up = forms.ChoiceField(
+        required=False, choices=[("", "default: the longest axis")] + [(a, a) for a in AXES]
+    )
+    facing = forms.ChoiceField(
+        required=False,
+        choices=[("", "default: +z, or -y for a z-up mesh")] + [(a, a) for a in AXES],
+    )
+    units = forms.ChoiceField(choices=[(u, u) for u in UNITS_M], initial="m")
+
+    def clean_mesh(self):
+        mesh = self.cleaned_data["mesh"]
+        if Path(mesh.name).suffix.lower() not in FORMATS:
+            raise forms.ValidationError(
+                f"{mesh.name}: a head mesh is {', '.join(FORMATS)}, one file"
+            )
+        return mesh
+
+    def clean_pivot(self):
+        text = self.cleaned_data["pivot"].replace(",", " ").split()
+        if not text:
+            return None
+        try:
+            pivot = [float(v) for v in text]
+        except ValueError:
+            pivot = []
+        if len(pivot) != 3:
+            raise forms.ValidationError("the pivot is three numbers, x y z")
+        return pivot
+
+    def options(self) -> dict:
+        """load_head's keyword arguments, as JSON values (empty choices left out)."""
+        data = self.cleaned_data
+        options = {"units": data["units"]}
+        if data["pivot"] is not None:
+            options["pivot"] = data["pivot"]
+        options.update({k: data[k] for k in ("up", "facing") if data[k]})
+        return options
+
+    def clean(self):
+        data = super().clean()
+        if self.errors:
+            return data
+        mesh = data["mesh"]
+        with tempfile.TemporaryDirectory(prefix="head-") as folder:
+            local = Path(folder, "upload" + Path(mesh.name).suffix.lower())
+            with open(local, "wb") as out:
+                for chunk in mesh.chunks():
+                    out.write(chunk)
+            mesh.seek(0)
+            try:
+                head = pipeline.load_head(local, self.options())
+            except pipeline.ClipError as error:
+                raise forms.ValidationError(str(error).replace(str(local), mesh.name)) from None
+            self.report = head.report.replace(str(local), mesh.name)
+        return data
+
+
 def _phrases_from_table(table, files, folder: Path) -> list:
     """The phrases of an uploaded CSV (JobError listing every bad row); its audio and timings
     files are copied into ``folder``."""
@@ -178,6 +253,12 @@ class ClipTasksAdmin:
             path(
                 "<int:pk>/tasks/models/", view(self.choose_models), name="evaluation_tasks_models"
             ),
+            path("<int:pk>/tasks/head/", view(self.upload_head), name="evaluation_tasks_head"),
+            path(
+                "<int:pk>/tasks/head/remove/",
+                view(self.remove_head),
+                name="evaluation_tasks_head_remove",
+            ),
             path(
                 "<int:pk>/tasks/<int:job>/retry/",
                 view(self.retry_job),
@@ -225,6 +306,8 @@ class ClipTasksAdmin:
             "text_form": given.get("text") or TextPhrasesForm(),
             "motion_form": given.get("motion") or MotionForm(experiment=experiment),
             "models_form": given.get("models") or ConditionModelsForm(experiment=experiment),
+            "head_form": given.get("head") or HeadMeshForm(),
+            "head": ExperimentHead.objects.filter(experiment=experiment).first(),
         }
         return TemplateResponse(request, "admin/evaluation/tasks/list.html", context)
 
@@ -292,4 +375,69 @@ class ClipTasksAdmin:
             messages.success(
                 request, f"Retrying {clip_job.phrase.key} / {clip_job.condition.name}."
             )
+        return self._back(pk)
+
+    def _head_busy(self, request, experiment: Experiment) -> bool:
+        """True (with a message) while clips are being made: every clip of a phrase shows one
+        head, so the head changes only between runs."""
+        busy = experiment.clip_jobs.filter(
+            status__in=[ClipJob.Status.QUEUED, ClipJob.Status.RUNNING, ClipJob.Status.RENDERED]
+        ).exists()
+        if busy:
+            messages.error(
+                request,
+                "Clips of this experiment are being made; change the head when their tasks are "
+                "done, so that every clip of a phrase shows the same head.",
+            )
+        return busy
+
+    @method_decorator(require_POST)
+    def upload_head(self, request, pk: int):
+        experiment = self._experiment(request, pk)
+        if self._head_busy(request, experiment):
+            return self._back(pk)
+        form = HeadMeshForm(request.POST, request.FILES)
+        if not form.is_valid():
+            return self.tasks_view(request, pk, {"head": form})
+        mesh, options = form.cleaned_data["mesh"], form.options()
+        name = Path(mesh.name).name[:200]
+        stored = default_storage.save(
+            f"jobs/heads/{ordering.new_token()}{Path(name).suffix.lower()}", mesh
+        )
+        try:
+            with transaction.atomic():
+                old = ExperimentHead.objects.filter(experiment=experiment).first()
+                old_file = old.mesh.name if old else None
+                ExperimentHead.objects.update_or_create(
+                    experiment=experiment,
+                    defaults={
+                        "mesh": stored,
+                        "original_name": name,
+                        "pivot": options.get("pivot"),
+                        "up": options.get("up", ""),
+                        "facing": options.get("facing", ""),
+                        "units": options["units"],
+                        "report": form.report,
+                        "uploaded_at": timezone.now(),
+                    },
+                )
+                if old_file:
+                    transaction.on_commit(lambda: default_storage.delete(old_file))
+        except BaseException:
+            default_storage.delete(stored)
+            raise
+        messages.success(request, f"{name}: every clip made from now on shows this head.")
+        return self._back(pk)
+
+    @method_decorator(require_POST)
+    def remove_head(self, request, pk: int):
+        experiment = self._experiment(request, pk)
+        if self._head_busy(request, experiment):
+            return self._back(pk)
+        head = ExperimentHead.objects.filter(experiment=experiment).first()
+        if head is not None:
+            name = head.mesh.name
+            head.delete()
+            default_storage.delete(name)
+            messages.success(request, "Clips made from now on show the built-in head.")
         return self._back(pk)

@@ -31,7 +31,14 @@ from django.db import transaction
 from django.utils import timezone
 
 from evaluation import importing, ordering
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase
+from evaluation.models import (
+    ClipJob,
+    Condition,
+    ConditionMotion,
+    Experiment,
+    ExperimentHead,
+    Phrase,
+)
 from stimuli import pipeline
 from stimuli.manifest import ManifestError, ManifestSpec, PhraseSpec, StimulusSpec
 from synthesis import paths
@@ -209,12 +216,22 @@ def _local(name: str, folder: Path) -> Path:
     return target
 
 
+def head_of(experiment_id: int, folder: Path) -> dict:
+    """ClipSpec's ``head`` and ``head_options`` for the experiment: its own head mesh (a local
+    copy in ``folder``) as it is when the clip is rendered, or none for the built-in head."""
+    head = ExperimentHead.objects.filter(experiment_id=experiment_id).first()
+    if head is None:
+        return {}
+    return {"head": _local(head.mesh.name, folder / "head"), "head_options": head.options()}
+
+
 def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
     """The plain description of ``job``'s clip, its files copied into ``folder``."""
     phrase = job.phrase
     if not phrase.audio:
         raise JobError(f"phrase {phrase.key}: it has no audio")
     audio = _local(phrase.audio.name, folder)
+    head = head_of(job.experiment_id, folder)
     if job.source == ClipJob.Source.MOTION:
         return pipeline.ClipSpec(
             timings=phrase.timings,
@@ -222,6 +239,7 @@ def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
             n_frames=job.frame_total,
             motion_path=_local(job.motion.name, folder),
             render=job.render,
+            **head,
         )
     source = ConditionMotion.objects.filter(condition=job.condition).first()
     if source is None or source.is_recording:
@@ -237,6 +255,7 @@ def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
         checkpoint=checkpoint,
         random_words_seed=job.random_words_seed,
         render=job.render,
+        **head,
     )
 
 

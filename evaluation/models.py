@@ -887,3 +887,34 @@ class ClipJob(models.Model):
 
     def can_retry(self) -> bool:
         return self.status == self.Status.FAILED or self.is_stalled() or self.is_unpublished()
+
+
+class ExperimentHead(models.Model):
+    """The researcher's own head mesh for an experiment's clips made in the app (the built-in head
+    when an experiment has none). Checked with :func:`renderer.mesh.load_head` at upload; each of
+    ``pivot``, ``up`` and ``facing`` left empty takes load_head's default, and ``report`` is what
+    it chose. Kept in storage under ``jobs/heads/``, never served."""
+
+    experiment = models.OneToOneField(
+        Experiment, on_delete=models.CASCADE, related_name="head_mesh"
+    )
+    mesh = models.FileField(upload_to="jobs/heads/")
+    original_name = models.CharField(max_length=200)
+    # [x, y, z] in the file's coordinates and units, or null for load_head's estimate.
+    pivot = models.JSONField(null=True, blank=True)
+    up = models.CharField(max_length=2, blank=True)  # "+x" .. "-z"; "" for the default
+    facing = models.CharField(max_length=2, blank=True)
+    units = models.CharField(max_length=2, default="m")  # "m", "cm" or "mm"
+    report = models.TextField(blank=True)
+    uploaded_at = models.DateTimeField(default=timezone.now)
+
+    def __str__(self):
+        return f"{self.experiment.slug}: {self.original_name}"
+
+    def options(self) -> dict:
+        """Keyword arguments of :func:`renderer.mesh.load_head` (JSON values), as given."""
+        options = {"units": self.units}
+        if self.pivot is not None:
+            options["pivot"] = list(self.pivot)
+        options.update({k: v for k, v in (("up", self.up), ("facing", self.facing)) if v})
+        return options

@@ -8,7 +8,9 @@ paths and JSON values, so that any worker on any machine can make it:
   length in frames at 25 fps, the same for every clip of the phrase;
 - where the motion comes from: a model (a name of ``synthesis.learning.names.MODEL_NAMES`` and
   its checkpoint file; the random-word control draws its words from ``random_words_seed``) or a
-  motion file (BVH, CSV or NPZ, read by :func:`synthesis.motion.files.load_motion`).
+  motion file (BVH, CSV or NPZ, read by :func:`synthesis.motion.files.load_motion`);
+- the head: the built-in one, or a mesh file (glTF/GLB, OBJ or PLY) with the keyword arguments
+  of :func:`renderer.mesh.load_head` that place it (pivot, up, facing, units).
 
 ``speak_phrase`` makes a phrase from text (eSpeak NG), ``make_clip`` makes one clip. Loaded
 checkpoints and word vectors are kept per process, so a worker running many clips loads each
@@ -48,6 +50,8 @@ class ClipSpec:
     random_words_seed: int | None = None  # for the random-word control
     motion_path: Path | None = None  # a BVH, CSV or NPZ file instead of a model
     render: dict = field(default_factory=dict)  # RenderSettings fields that differ from defaults
+    head: Path | None = None  # a head mesh file; None for the built-in head
+    head_options: dict = field(default_factory=dict)  # load_head's pivot, up, facing, units
 
     def __post_init__(self):
         if (self.model is None) == (self.motion_path is None):
@@ -198,10 +202,25 @@ def render_settings(changed: dict):
         raise ClipError(f"render settings: {error}") from None
 
 
+def load_head(path: Path, options: dict):
+    """The head mesh at ``path`` placed by ``options`` (:func:`renderer.mesh.load_head`'s
+    keyword arguments); ClipError with the MeshError's message for one that cannot be a head."""
+    from renderer.mesh import MeshError
+    from renderer.mesh import load_head as load
+
+    try:
+        return load(Path(path), **options)
+    except (MeshError, TypeError) as error:
+        raise ClipError(str(error)) from None
+
+
 def make_clip(
-    spec: ClipSpec, out_dir: Path, *, stem: str = "clip", progress=None
+    spec: ClipSpec, out_dir: Path, *, stem: str = "clip", progress=None, head=None
 ) -> "RenderedClip":
     """Make the clip ``spec`` describes in ``out_dir`` (``<stem>.mp4``, ``.webm``, ``.png``).
+
+    The head is ``head`` (a loaded :class:`renderer.mesh.HeadMesh`, for many clips with one
+    mesh) if given, else ``spec.head`` loaded with ``spec.head_options``, else the built-in head.
 
     The poster is the head at rest, the same for every condition (a blind experiment). Files
     appear under their names only when complete (:func:`renderer.clip.render_clip`).
@@ -214,6 +233,8 @@ def make_clip(
     if not audio.is_file():
         raise ClipError(f"no audio file {audio}")
     motion = motion_for(spec)
+    if head is None and spec.head is not None:
+        head = load_head(spec.head, spec.head_options)
     return render_clip(
         motion,
         Path(out_dir),
@@ -222,6 +243,7 @@ def make_clip(
         settings=render_settings(spec.render),
         progress=progress,
         poster="rest",
+        head=head,
     )
 
 
