@@ -7,7 +7,8 @@ How a clip gets from a submission to a participant's page:
    :class:`ClipJob` per clip, and ``evaluation.tasks.enqueue`` hands it to the task queue,
    after the submission's transaction commits.
 2. ``run_job`` (in a worker) renders the clip into a temporary folder with
-   :func:`stimuli.pipeline.make_clip`, copies the finished files into storage under ``jobs/``
+   :func:`stimuli.pipeline.make_clip` (with the experiment's own head mesh, an
+   :class:`ExperimentHead`, if it has one when the job runs), copies the finished files into storage under ``jobs/``
    (never served: the survey serves a clip only through a Stimulus row) and marks the job
    rendered.
 3. ``publish_phrase`` runs when every clip of the phrase is rendered: through the importer's
