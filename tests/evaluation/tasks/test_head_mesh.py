@@ -138,3 +138,14 @@ def test_clips_rendered_after_the_upload_show_the_mesh(admin_client, experiment)
     own = render("No, not today.")
     assert green_pixels(built_in) == 0
     assert green_pixels(own) > 30  # the nose, facing the camera on the poster (the rest pose)
+
+
+def test_the_pipeline_reads_a_bad_mesh_as_a_clip_error(tmp_path):
+    from stimuli import pipeline
+
+    bad = tmp_path / "head.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\n")
+    with pytest.raises(pipeline.ClipError, match="head.obj"):
+        pipeline.load_head(bad, {})
+    with pytest.raises(pipeline.ClipError, match="units must be one of"):
+        pipeline.load_head(bad, {"units": "inch"})
