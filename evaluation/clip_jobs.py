@@ -7,7 +7,8 @@ How a clip gets from a submission to a participant's page:
    :class:`ClipJob` per clip, and ``evaluation.tasks.enqueue`` hands it to the task queue,
    after the submission's transaction commits.
 2. ``run_job`` (in a worker) renders the clip into a temporary folder with
-   :func:`stimuli.pipeline.make_clip`, copies the finished files into storage under ``jobs/``
+   :func:`stimuli.pipeline.make_clip` (with the experiment's own head mesh, an
+   :class:`ExperimentHead`, if it has one when the job runs), copies the finished files into storage under ``jobs/``
    (never served: the survey serves a clip only through a Stimulus row) and marks the job
    rendered.
 3. ``publish_phrase`` runs when every clip of the phrase is rendered: through the importer's
@@ -31,7 +32,14 @@ from django.db import transaction
 from django.utils import timezone
 
 from evaluation import importing, ordering
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase
+from evaluation.models import (
+    ClipJob,
+    Condition,
+    ConditionMotion,
+    Experiment,
+    ExperimentHead,
+    Phrase,
+)
 from stimuli import pipeline
 from stimuli.manifest import ManifestError, ManifestSpec, PhraseSpec, StimulusSpec
 from synthesis import paths
@@ -209,12 +217,22 @@ def _local(name: str, folder: Path) -> Path:
     return target
 
 
+def head_of(experiment_id: int, folder: Path) -> dict:
+    """ClipSpec's ``head`` and ``head_options`` for the experiment: its own head mesh (a local
+    copy in ``folder``) as it is when the clip is rendered, or none for the built-in head."""
+    head = ExperimentHead.objects.filter(experiment_id=experiment_id).first()
+    if head is None:
+        return {}
+    return {"head": _local(head.mesh.name, folder / "head"), "head_options": head.options()}
+
+
 def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
     """The plain description of ``job``'s clip, its files copied into ``folder``."""
     phrase = job.phrase
     if not phrase.audio:
         raise JobError(f"phrase {phrase.key}: it has no audio")
     audio = _local(phrase.audio.name, folder)
+    head = head_of(job.experiment_id, folder)
     if job.source == ClipJob.Source.MOTION:
         return pipeline.ClipSpec(
             timings=phrase.timings,
@@ -222,6 +240,7 @@ def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
             n_frames=job.frame_total,
             motion_path=_local(job.motion.name, folder),
             render=job.render,
+            **head,
         )
     source = ConditionMotion.objects.filter(condition=job.condition).first()
     if source is None or source.is_recording:
@@ -237,6 +256,7 @@ def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
         checkpoint=checkpoint,
         random_words_seed=job.random_words_seed,
         render=job.render,
+        **head,
     )
 
 
