@@ -215,9 +215,16 @@ def ensure_experiment(definition) -> str:
 
 
 def start_workers(*extra: str) -> list[subprocess.Popen]:
-    """WORKERS task worker processes: one task at a time each, so one render per core."""
+    """WORKERS task worker processes: one task at a time each, so one render per core, and each
+    with one llvmpipe rasteriser thread (LP_NUM_THREADS=1 unless set: renderer/batch.py, docs/
+    encoding.md) so that the workers do not oversubscribe the cores."""
     command = [sys.executable, "manage.py", "db_worker", "--no-startup-delay", *extra]
-    return [subprocess.Popen(command, cwd=ROOT) for _ in range(WORKERS)]
+    return [subprocess.Popen(command, cwd=ROOT, env=worker_env()) for _ in range(WORKERS)]
+
+
+def worker_env() -> dict[str, str]:
+    """This process's environment with LP_NUM_THREADS=1 added, unless the user set it."""
+    return {**os.environ, "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "1")}
 
 
 def make_stimuli(definition, code: str | None) -> None:
