@@ -1,13 +1,14 @@
-"""The Redis task queue (TASKS_BACKEND=django_tasks_rq.RQBackend): a render enqueued here goes
-through the machine's Redis (127.0.0.1:6379) to a real worker process (``manage.py rqworker``),
-which renders the clip; the test decodes it.
+"""The Redis task queue (TASKS_BACKEND=django_tasks_rq.RQBackend): the app's render task
+(``evaluation.tasks.render_clip_job``), enqueued here, goes through the machine's Redis
+(127.0.0.1:6379) to a real worker process (``manage.py rqworker``) on the test database, which
+renders and publishes the clips; the test decodes them.
+
+The worker is a separate process, so the test commits (``transactional_db``), as
+tests/evaluation/tasks/test_worker.py does with ``db_worker``.
 
 It uses a database number and a queue name of its own and deletes the keys it made, so it cannot
 collide with anything else on that Redis (rq's own "rq:clean_groups" marker expires by
 itself). Skipped when no Redis answers there.
-
-TODO(lead): after merging, point this at the app's render task in evaluation/tasks.py instead of
-tests/evaluation/redis_render_task.py.
 """
 
 import os
@@ -15,22 +16,25 @@ import secrets
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
+from unittest import mock
 
 import pytest
 import redis
 from django_tasks import TaskResultStatus, task_backends
 
+from django.conf import settings
 from django.test import override_settings
 
+from evaluation import clip_jobs, tasks
+from evaluation.models import ClipJob, Stimulus
 from renderer.video import probe_video
+from tests.evaluation.tasks.helpers import SMALL, database_url, experiment_with_models, wait_for
 
 REDIS_URL = "redis://127.0.0.1:6379/13"
 ROOT = Path(__file__).resolve().parents[2]
-N_FRAMES = 30
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.django_db(transaction=True)]
 
 
 @pytest.fixture
@@ -68,6 +72,8 @@ def start_worker(queue_name: str, tmp_path: Path) -> subprocess.Popen:
         "REDIS_URL": REDIS_URL,
         "HEADMOTION_TASK_QUEUES": queue_name,
         "HEADMOTION_VAR_DIR": str(tmp_path / "worker-var"),
+        "DATABASE_URL": database_url(),
+        "HEADMOTION_MEDIA_ROOT": str(settings.MEDIA_ROOT),
         "PYOPENGL_PLATFORM": "egl",
     }
     command = [sys.executable, "manage.py", "rqworker", "--job-class", "django_tasks_rq.Job"]
@@ -91,32 +97,51 @@ def stop(worker: subprocess.Popen) -> None:
     worker.wait()
 
 
-def test_a_render_goes_through_redis_to_a_worker_process(connection, queue, tmp_path):
-    from tests.evaluation.redis_render_task import render_nod
-
+def test_the_apps_render_task_goes_through_redis_to_a_worker_process(connection, queue, tmp_path):
     name, jobs = queue
-    worker = start_worker(name, tmp_path)
     rq_settings = {
         "TASKS": {"default": {"BACKEND": "django_tasks_rq.RQBackend", "QUEUES": ["default", name]}},
         "RQ_QUEUES": {queue: {"URL": REDIS_URL} for queue in ("default", name)},
     }
+    experiment = experiment_with_models(recording=False)
+    worker = start_worker(name, tmp_path)
+    log = tmp_path / "worker.log"
     try:
-        with override_settings(**rq_settings):
-            result = render_nod.using(queue_name=name).enqueue(str(tmp_path / "out"), N_FRAMES)
-            jobs.append(result.id)
-            deadline = time.monotonic() + 240
-            while result.status not in (TaskResultStatus.SUCCESSFUL, TaskResultStatus.FAILED):
-                assert worker.poll() is None, (tmp_path / "worker.log").read_text()
-                assert time.monotonic() < deadline, "the worker did not finish the render"
-                time.sleep(0.5)
-                result.refresh()
-            assert result.status == TaskResultStatus.SUCCESSFUL, result.errors
-            assert task_backends["default"].get_result(result.id).worker_ids
-            rendered = result.return_value
+        with (
+            override_settings(**rq_settings),
+            # The app's own enqueue, onto this test's queue (the task's default one is "default").
+            mock.patch.object(
+                tasks, "render_clip_job", tasks.render_clip_job.using(queue_name=name)
+            ),
+        ):
+            for job in clip_jobs.add_text_phrases(experiment, ["Yes."], render=SMALL):
+                tasks.enqueue(job)
+            ids = list(ClipJob.objects.values_list("task_result_id", flat=True))
+            jobs.extend(ids)
+            assert len(ids) == 2 and all(ids)
+
+            def finished():
+                assert worker.poll() is None, log.read_text()
+                return not ClipJob.objects.exclude(status__in=["done", "failed"]).exists()
+
+            wait_for(finished, timeout_s=240, every_s=0.5)
+            assert not ClipJob.objects.filter(status="failed").exists(), (
+                list(ClipJob.objects.values("status", "error")),
+                log.read_text(),
+            )
+            for task_id in ids:
+                result = task_backends["default"].get_result(task_id)
+                assert result.status == TaskResultStatus.SUCCESSFUL, result.errors
+                assert result.worker_ids
     finally:
         stop(worker)
-    info = probe_video(Path(rendered["mp4"]))  # decodes every frame
-    assert rendered["n_frames"] == N_FRAMES and info.n_frames == N_FRAMES
-    assert (info.width, info.height, info.video_codec) == (96, 96, "h264")
-    assert info.audio_codec == "aac"
-    assert info.duration_s == pytest.approx(N_FRAMES / 25, abs=0.05)
+    stimuli = list(Stimulus.objects.all())
+    assert len(stimuli) == 2, log.read_text()
+    (frame_total,) = {job.frame_total for job in ClipJob.objects.all()}
+    assert all(job.frames_done == frame_total for job in ClipJob.objects.all())
+    for stimulus in stimuli:
+        info = probe_video(Path(stimulus.mp4.path))  # decodes every frame
+        assert info.n_frames == stimulus.frame_count == frame_total
+        assert (info.width, info.height, info.video_codec) == (64, 64, "h264")
+        assert info.audio_codec == "aac"
+        assert info.duration_s == pytest.approx(stimulus.frame_count / 25, abs=0.05)
