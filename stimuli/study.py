@@ -19,9 +19,7 @@ as background tasks (``evaluation.clip_jobs``); ``make demo`` goes that way.
 import dataclasses
 import hashlib
 import json
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -87,6 +85,10 @@ class StimuliError(ValueError):
     """The corpus cannot give the stimuli asked for; the message says why."""
 
 
+class ClipsFailed(StimuliError):
+    """Clips that did not render; the message names each (phrase/condition) with its error."""
+
+
 def default_out_dir() -> Path:
     """Where the study's stimuli are made unless told otherwise (``<var>/demo/stimuli``)."""
     return paths.var_dir() / "demo" / "stimuli"
@@ -144,24 +146,6 @@ def condition_motions(utterance, models: dict, vectors, index: int) -> dict:
     return motions
 
 
-def _render(job) -> str:
-    """Render one clip in a worker process (each has its own OpenGL context)."""
-    motion_path, audio_path, out_dir, stem, settings = job
-    from renderer.clip import render_clip
-    from synthesis.motion.files import load_motion
-
-    # The same rest-pose poster for every clip: a first frame would show each condition's pose.
-    render_clip(
-        load_motion(motion_path),
-        Path(out_dir),
-        audio=Path(audio_path),
-        stem=stem,
-        settings=settings,
-        poster="rest",
-    )
-    return stem
-
-
 def _changed_settings(settings: "RenderSettings") -> dict:
     """The render settings that differ from the defaults, as JSON values."""
     from renderer.render import RenderSettings
@@ -190,8 +174,14 @@ def build(
     ``models_dir`` holds ``rnn.pt`` and ``encdec.pt``, trained on GloVe 6B 50-d (the default
     embedding). Returns the manifest's path and whether anything was (re)built. Raises
     StimuliError when the corpus has too few such phrases, CorpusError for a folder that is no
-    corpus, FileNotFoundError for a missing checkpoint.
+    corpus, FileNotFoundError for a missing checkpoint, and ClipsFailed naming every clip that did
+    not render (the others are kept; no manifest or stamp is written, so the next run renders
+    again).
+
+    The clips are rendered by :func:`renderer.batch.render_clips`, ``workers`` at a time, longest
+    first, each worker with its share of llvmpipe's threads (one each on two cores).
     """
+    from renderer.batch import ClipJob, render_clips
     from renderer.render import RenderSettings
     from synthesis.corpus.store import Corpus
     from synthesis.learning.synthesize import checkpoint_for, load_named
@@ -237,7 +227,10 @@ def build(
         for name, motion in condition_motions(utterance, models, vectors, index).items():
             motion_path = folder / f"{name}.npz"
             save_motion(motion_path, motion)
-            jobs.append((motion_path, utterance.audio_path, folder, name, render))
+            # The same rest-pose poster for every clip: a first frame would show each pose.
+            jobs.append(
+                ClipJob(motion, folder, name, utterance.audio_path, settings=render, poster="rest")
+            )
             # Relative to the manifest's folder, as the manifest keeps them.
             stimuli.append(
                 StimulusSpec(
@@ -256,9 +249,20 @@ def build(
                 stimuli=stimuli,
             )
         )
-    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        for done, stem in enumerate(pool.map(_render, jobs), start=1):
-            log(f"  rendered {done}/{len(jobs)} ({stem})")
+
+    def clip(result) -> str:  # phrase/condition
+        return f"{result.job.out_dir.name}/{result.job.stem}"
+
+    def progress(done: int, total: int, result) -> None:
+        said = f"({clip(result)})" if result.ok else f"FAILED {clip(result)}: {result.error}"
+        log(f"  rendered {done}/{total} {said}")
+
+    results = render_clips(jobs, workers=workers, progress=progress)
+    if failed := [r for r in results if not r.ok]:
+        raise ClipsFailed(
+            f"{len(failed)} of {len(jobs)} clips did not render, in {out}: "
+            + "; ".join(f"{clip(r)}: {r.error}" for r in failed)
+        )
     notice = (
         " (procedural corpus: PROCEDURAL DATA, not recordings of people)"
         if corpus.procedural

@@ -136,3 +136,28 @@ def test_the_built_stimuli_import_as_the_studys_experiment(
                 for f in files:
                     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(f))
                     assert frames == stimuli[0].frame_count
+
+
+@pytest.mark.slow
+def test_a_clip_that_does_not_render_fails_the_build_naming_it(tiny_corpus, tiny_models, tmp_path):
+    import shutil
+
+    from renderer.render import RenderSettings
+    from stimuli.study import ClipsFailed
+    from synthesis.corpus.store import Corpus
+
+    corpus = Corpus.open(shutil.copytree(tiny_corpus.root, tmp_path / "corpus"))
+    broken, kept = choose_phrases(corpus, n=2, min_s=2.0, max_s=3.5)
+    broken.audio_path.write_bytes(b"RIFF, but not a WAV file")  # its 4 clips cannot get audio
+    out = tmp_path / "stimuli"
+    said = []
+    options = dict(workers=2, log=said.append, render=RenderSettings(size_px=64))
+    with pytest.raises(ClipsFailed, match=rf"4 of 8 clips did not render, in {out}: ") as failure:
+        build(corpus.root, tiny_models, out, **options, **TINY_PHRASES)
+    for name, _, _ in CONDITIONS:
+        assert f"{broken.id}/{name}: " in str(failure.value)
+        assert f"{kept.id}/{name}" not in str(failure.value)
+        assert (out / kept.id / f"{name}.mp4").is_file()  # the others are kept
+        assert not (out / broken.id / f"{name}.mp4").exists()
+    assert sum("FAILED" in line for line in said) == 4
+    assert not (out / "manifest.json").exists() and not (out / "stamp.json").exists()
