@@ -318,19 +318,83 @@ class _HeadShaderCache(ShaderProgramCache):
         return super().get_program(vertex_shader, fragment_shader, geometry_shader, defines)
 
 
-def _read_color_only(gl_renderer, out: np.ndarray) -> np.ndarray:
+# Pixels of margin around the head's projected bounds: every sample a triangle covers lies
+# inside the pixels its vertices span, so none would do; two leave room for rounding.
+SCISSOR_MARGIN_PX = 2
+
+
+class _ScreenBounds:
+    """The screen-space box (pixels, OpenGL's bottom-left origin) whose resolved pixels a frame
+    can change: the union of this frame's and the previous frame's projected mesh bounds.
+
+    The background is one flat colour and nothing but the meshes is drawn, so outside every
+    mesh's projected bounds all four samples of a pixel are the clear colour and its resolved
+    value is the background. Resolving only this box (the resolve blit under the scissor test)
+    into a single-sample buffer that already holds the background elsewhere gives the same
+    pixels as resolving the whole frame; the previous frame's box is included so that where the
+    head was is resolved back to background. The first frame resolves the whole frame. The
+    multisampled buffers are still cleared whole: a scissored clear is slower on llvmpipe than
+    its full-frame fast clear (measured in ``docs/encoding.md``)."""
+
+    def __init__(self, scene, size_px: int):
+        self._size = size_px
+        camera_node = scene.main_camera_node
+        projection = camera_node.camera.get_projection_matrix(size_px, size_px)
+        self._view_projection = projection @ np.linalg.inv(scene.get_pose(camera_node))
+        self._meshes = []  # (node, its vertices as homogeneous columns (4, N))
+        for node in scene.mesh_nodes:
+            points = np.concatenate([p.positions for p in node.mesh.primitives])
+            self._meshes.append((node, np.vstack([points.T, np.ones(len(points))])))
+        self.reset()
+
+    def reset(self) -> None:
+        """Resolve the whole frame next time (the first frame, or after a failed one)."""
+        self._previous = (0, 0, self._size, self._size)
+
+    def _current(self, scene) -> tuple[int, int, int, int]:
+        """This frame's projected bounds as (x0, y0, x1, y1), padded and clamped to the frame."""
+        size = self._size
+        low, high = np.full(2, np.inf), np.full(2, -np.inf)
+        for node, points in self._meshes:
+            clip = (self._view_projection @ scene.get_pose(node)) @ points
+            if np.any(clip[3] <= 1e-9):  # a vertex at or behind the camera: no safe box
+                return (0, 0, size, size)
+            pixels = (clip[:2] / clip[3] * 0.5 + 0.5) * size
+            low = np.minimum(low, pixels.min(axis=1))
+            high = np.maximum(high, pixels.max(axis=1))
+        x0, y0 = np.floor(low).astype(int) - SCISSOR_MARGIN_PX
+        x1, y1 = np.ceil(high).astype(int) + SCISSOR_MARGIN_PX
+        return (max(int(x0), 0), max(int(y0), 0), min(int(x1), size), min(int(y1), size))
+
+    def resolve_box(self, scene) -> tuple[int, int, int, int]:
+        """The box to resolve for the scene's current poses, as (x, y, width, height)."""
+        current, previous = self._current(scene), self._previous
+        self._previous = current
+        x0, y0 = min(current[0], previous[0]), min(current[1], previous[1])
+        x1, y1 = max(current[2], previous[2]), max(current[3], previous[3])
+        return (x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
+
+
+def _read_color_only(gl_renderer, out: np.ndarray, box=None) -> np.ndarray:
     """Replacement for pyrender 0.1.45's ``Renderer._read_main_framebuffer``: resolve the
-    multisampled colour buffer and read it into ``out``, a preallocated C-contiguous (H, W, 4)
-    or (H, W, 3) uint8 array, as OpenGL holds it (RGBA or RGB, bottom row first). It skips the depth read and its
+    multisampled colour buffer (only ``box``, (x, y, width, height), when given; see
+    :class:`_ScreenBounds`) and read the whole frame into ``out``, a preallocated C-contiguous
+    (H, W, 4) or (H, W, 3) uint8 array, as OpenGL holds it (RGBA or RGB, bottom row first).
+    It skips the depth read and its
     linearisation (a third of a frame on llvmpipe, and a video never uses it), and reads RGBA
     into a reused array: Mesa copies RGBA rows as they are where RGB takes a per-pixel
     conversion, and no new buffer is allocated per frame (measured in ``docs/encoding.md``)."""
     width, height = gl_renderer._main_fb_dims
     GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb_ms)
     GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, gl_renderer._main_fb)
+    if box is not None:
+        GL.glScissor(*box)
+        GL.glEnable(GL.GL_SCISSOR_TEST)
     GL.glBlitFramebuffer(
         0, 0, width, height, 0, 0, width, height, GL.GL_COLOR_BUFFER_BIT, GL.GL_LINEAR
     )
+    if box is not None:
+        GL.glDisable(GL.GL_SCISSOR_TEST)
     GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, gl_renderer._main_fb)
     pixel_format = GL.GL_RGBA if out.shape[2] == 4 else GL.GL_RGB
     GL.glReadPixels(0, 0, width, height, pixel_format, GL.GL_UNSIGNED_BYTE, out)
@@ -371,12 +435,14 @@ class HeadRenderer:
         self._framebuffers = self._platform.supports_framebuffers()
         if self._framebuffers:
             self._gl._read_main_framebuffer = lambda scene, flags: _read_color_only(
-                self._gl, self._target
+                self._gl, self._target, self._resolve_box
             )
         # Made current once for the clip, not per frame: pyrender's OSMesa platform leaks
         # memory on every make_current, and EGL gains nothing from repeating it.
         self._platform.make_current()
         self._gl.viewport_width = self._gl.viewport_height = size
+        # The part of the frame each resolve covers; None resolves the whole frame (tests).
+        self._resolve_bounds: _ScreenBounds | None = _ScreenBounds(self.scene, size)
 
     def __enter__(self):
         return self
@@ -422,10 +488,16 @@ class HeadRenderer:
         flags = RenderFlags.FLAT if unlit else RenderFlags.NONE
         if self._framebuffers:
             self._target = out
+            bounds = self._resolve_bounds
+            self._resolve_box = None if bounds is None else bounds.resolve_box(self.scene)
             try:
                 self._gl.render(self.scene, flags | RenderFlags.OFFSCREEN)
+            except BaseException:
+                if bounds is not None:
+                    bounds.reset()  # the resolved buffer may not hold this frame's box
+                raise
             finally:
-                self._target = None
+                self._target = self._resolve_box = None
         else:  # OSMesa without framebuffer objects: pyrender reads the window's buffer
             self._gl.render(self.scene, flags)
             out[::-1, :, :3] = self._gl.read_color_buf()

@@ -106,3 +106,41 @@ def test_it_rejects_bad_settings(kwargs, match):
 def test_a_second_open_renderer_is_refused(renderer):
     with pytest.raises(RuntimeError, match="another HeadRenderer is open"):
         HeadRenderer(RenderSettings(size_px=64))
+
+
+def full_resolve_frames(renderer, poses):
+    """Frames of ``poses`` with the whole frame resolved each time (no screen-space box)."""
+    bounds, renderer._resolve_bounds = renderer._resolve_bounds, None
+    try:
+        return [renderer.render(pose) for pose in poses]
+    finally:
+        bounds.reset()
+        renderer._resolve_bounds = bounds
+
+
+# A sweep whose head box moves a long way from frame to frame: where the head was must go back
+# to background.
+SWEEP = [(0, 0, 0), (0, 0, -60), (0, 0, 60), (25, 20, -40), (-20, -25, 45), (0, 0, 0)]
+
+
+def test_resolving_only_the_heads_box_gives_the_full_frames_pixels(renderer):
+    expected = full_resolve_frames(renderer, SWEEP)
+    renderer._resolve_bounds.reset()
+    for pose, want in zip(SWEEP, expected, strict=True):
+        got = renderer.render(pose)
+        differing = np.any(got != want, axis=-1).sum()
+        assert differing <= 2, f"pose {pose}: {differing} pixels differ from a full resolve"
+
+
+def test_the_heads_box_holds_every_pixel_that_is_not_background(renderer):
+    background = np.round(np.array(RenderSettings().background_rgb) * 255)
+    for pose, frame in zip(SWEEP, full_resolve_frames(renderer, SWEEP), strict=True):
+        renderer.scene.set_pose(renderer._head_node, head_pose(pose))
+        x0, y0, x1, y1 = renderer._resolve_bounds._current(renderer.scene)
+        rows, cols = np.nonzero(np.any(frame.astype(int) != background, axis=-1))
+        gl_rows = renderer.settings.size_px - 1 - rows  # OpenGL counts rows from the bottom
+        assert cols.min() >= x0 and cols.max() < x1, pose
+        assert gl_rows.min() >= y0 and gl_rows.max() < y1, pose
+        # and the box is tight: it saves work only if it is much smaller than the frame
+        assert (x1 - x0) * (y1 - y0) < 0.8 * renderer.settings.size_px**2, pose
+    renderer._resolve_bounds.reset()
