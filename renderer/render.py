@@ -108,7 +108,7 @@ if not hasattr(np, "infty"):
 import pyrender  # noqa: E402
 from OpenGL import GL  # noqa: E402
 from pyrender.constants import RenderFlags  # noqa: E402
-from pyrender.shader_program import ShaderProgramCache  # noqa: E402
+from pyrender.shader_program import ShaderProgram, ShaderProgramCache  # noqa: E402
 
 # One OpenGL renderer at a time per process: PyOpenGL keeps per-context state in globals, and a
 # background worker with several threads must not interleave two clips' GL calls.
@@ -304,18 +304,45 @@ def build_scene(settings: RenderSettings, head: HeadModel | HeadMesh):
     return scene, head_node, neck_node
 
 
+class _UniformCachingProgram(ShaderProgram):
+    """pyrender's shader program, skipping a ``set_uniform`` whose value the program already
+    holds. pyrender sets every uniform (camera, material, each light) again for every primitive
+    of every frame, each through a ``glGetUniformLocation`` lookup, though only the model matrix
+    changes between frames; a program keeps its uniforms' values, so skipping the repeats
+    changes nothing drawn and saves about a fifth of the GL thread's CPU time (measured in
+    ``docs/encoding.md``)."""
+
+    def set_uniform(self, name, value, unsigned=False):
+        if isinstance(value, np.ndarray):
+            key = (value.tobytes(), value.dtype.str, value.shape, unsigned)
+        else:
+            key = (type(value), value, unsigned)
+        values = self.__dict__.setdefault("_uniform_values", {})
+        if values.get(name) != key:
+            values[name] = key
+            super().set_uniform(name, value, unsigned)
+
+    def delete(self):
+        self.__dict__.pop("_uniform_values", None)
+        super().delete()
+
+
 class _HeadShaderCache(ShaderProgramCache):
     """pyrender's shader cache with its lit mesh shaders swapped for the per-vertex ones in
     ``renderer/shaders`` (about three times cheaper per pixel on llvmpipe): ``head`` for
     untextured primitives, ``textured`` for a custom mesh with a base colour texture; every other
-    program (flat, depth, segmentation) is pyrender's own."""
+    program (flat, depth, segmentation) is pyrender's own. Every program skips repeated uniform
+    values (:class:`_UniformCachingProgram`)."""
 
     def get_program(self, vertex_shader, fragment_shader, geometry_shader=None, defines=None):
         if (vertex_shader, fragment_shader) == ("mesh.vert", "mesh.frag"):
             name = "textured" if "HAS_BASE_COLOR_TEX" in (defines or {}) else "head"
             vertex_shader = str(SHADER_DIR / f"{name}.vert")
             fragment_shader = str(SHADER_DIR / f"{name}.frag")
-        return super().get_program(vertex_shader, fragment_shader, geometry_shader, defines)
+        program = super().get_program(vertex_shader, fragment_shader, geometry_shader, defines)
+        if type(program) is ShaderProgram:  # built by pyrender's cache just now: add the check
+            program.__class__ = _UniformCachingProgram
+        return program
 
 
 # Pixels of margin around the head's projected bounds: every sample a triangle covers lies

@@ -144,3 +144,20 @@ def test_the_heads_box_holds_every_pixel_that_is_not_background(renderer):
         # and the box is tight: it saves work only if it is much smaller than the frame
         assert (x1 - x0) * (y1 - y0) < 0.8 * renderer.settings.size_px**2, pose
     renderer._resolve_bounds.reset()
+
+
+def test_a_changed_light_or_material_still_reaches_the_shader(renderer):
+    # Programs skip a uniform whose value they already hold; a changed one must still be set.
+    light = next(n.light for n in renderer.scene.light_nodes if n.light.intensity == 1.5)
+    material = next(iter(renderer._head_node.mesh.primitives)).material
+    before = renderer.render((0, 0, 10))
+    light.intensity = 0.0
+    dimmer = renderer.render((0, 0, 10))
+    light.intensity = 1.5
+    material.baseColorFactor = np.array([0.5, 0.5, 0.5, 1.0])
+    darker = renderer.render((0, 0, 10))
+    material.baseColorFactor = np.array([1.0, 1.0, 1.0, 1.0])
+    after = renderer.render((0, 0, 10))
+    assert dimmer.astype(int).sum() < before.astype(int).sum() * 0.95
+    assert darker.astype(int).sum() < before.astype(int).sum() * 0.95
+    assert np.any(after != before, axis=-1).sum() <= 2
