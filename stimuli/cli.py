@@ -10,7 +10,7 @@ from pathlib import Path
 
 def _study(args, parser) -> int:
     from stimuli.manifest import ManifestError
-    from stimuli.study import StimuliError, build
+    from stimuli.study import ClipsFailed, StimuliError, build
     from synthesis.corpus.store import CorpusError
 
     if args.workers < 1:
@@ -27,7 +27,7 @@ def _study(args, parser) -> int:
     except (StimuliError, CorpusError, ManifestError, FileNotFoundError) as error:
         hint = (
             " (--phrases, --min-s and --max-s ask for other ones)"
-            if isinstance(error, StimuliError)
+            if isinstance(error, StimuliError) and not isinstance(error, ClipsFailed)
             else ""
         )
         print(f"error: {error}{hint}", file=sys.stderr)
