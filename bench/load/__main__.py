@@ -14,6 +14,7 @@ half stored.
 
 import argparse
 import asyncio
+import concurrent.futures
 import json
 import os
 import resource
@@ -76,6 +77,14 @@ async def drive(server: Server, info: dict, participants: int, ramp_s: float, du
     return run, wall_s, server_cpu_s, _client_cpu_s() - client_before, failed
 
 
+def run_loop(coroutine):
+    """``asyncio.run(coroutine)`` in a thread of its own: the caller's thread may already run an
+    event loop (in the test suite, Playwright's sync API leaves one running in the main thread),
+    and asyncio.run refuses to start inside one."""
+    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="load-run") as pool:
+        return pool.submit(asyncio.run, coroutine).result()
+
+
 def load_run(
     manifest: Path,
     participants: int,
@@ -92,7 +101,7 @@ def load_run(
         info = server.prepare(manifest)
         server.start()
         load_before = os.getloadavg()[0]
-        run, wall_s, server_cpu_s, client_cpu_s, failed = asyncio.run(
+        run, wall_s, server_cpu_s, client_cpu_s, failed = run_loop(
             drive(server, info, participants, ramp_s, during)
         )
         check = server.verify(run.ledger.to_json())

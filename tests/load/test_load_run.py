@@ -1,11 +1,9 @@
 """The CI-sized load run: simulated participants through the whole survey on gunicorn, every
 rating stored exactly once (SQLite; PostgreSQL when DATABASE_URL is set)."""
 
-import asyncio
-
 import pytest
 
-from bench.load.__main__ import load_run
+from bench.load.__main__ import load_run, run_loop
 from bench.load.client import Run, run_participants
 from bench.load.server import ScratchDatabase, Server
 
@@ -39,7 +37,7 @@ def test_the_check_reports_lost_changed_and_half_stored_pages(small_manifest, da
         info = server.prepare(small_manifest)
         server.start()
         run = Run(server.base_url, info["experiment"], info["durations_s"], CLOCK_SCALE)
-        assert asyncio.run(run_participants(run, 2, ramp_s=0)) == [None, None]
+        assert run_loop(run_participants(run, 2, ramp_s=0)) == [None, None]
         ledger = run.ledger.to_json()
         first, second = ledger["participants"]
         assert server.verify(ledger)["lost"] == []
