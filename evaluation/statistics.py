@@ -59,6 +59,9 @@ import numpy as np
 from scipy import optimize, stats
 
 CONFIDENCE = 0.95
+# The largest follow-up study the report sizes. A d_z near 0 (two conditions rated alike) would
+# otherwise send the search to astronomically large n, where SciPy's t quantile fails outright.
+FOLLOW_UP_LIMIT = 100_000
 
 
 @dataclass(frozen=True)
@@ -406,7 +409,8 @@ def follow_up_sample_size(
     n >= 2 whose power reaches ``power``: statsmodels ``TTestPower.solve_power`` rounded up, checked
     at whole n against the noncentral-t power (:func:`paired_power`) and moved if the check fails.
     The check is needed for very large effects (d_z above about 5 at these alphas), where SciPy's
-    nct returns NaN in its far tail and solve_power gives up. None when ``d_z`` is 0 or NaN.
+    nct returns NaN in its far tail and solve_power gives up. None when ``d_z`` is 0 or NaN, or
+    when even :data:`FOLLOW_UP_LIMIT` participants would not reach ``power``.
     """
     from statsmodels.stats.power import TTestPower
     from statsmodels.tools.sm_exceptions import ConvergenceWarning
@@ -426,14 +430,17 @@ def follow_up_sample_size(
             )
         )
     start = math.ceil(estimate) if math.isfinite(estimate) and estimate >= 2 else 2
+    start = min(start, FOLLOW_UP_LIMIT)
 
     def enough(n: int) -> bool:
         return n >= 2 and paired_power(effect, n, level) >= power
 
+    if not enough(FOLLOW_UP_LIMIT):
+        return None
     # The smallest n that is enough, by bisection between a failing lo and a sufficient hi.
-    lo, hi = (1, start) if enough(start) else (start, 2 * start)
+    lo, hi = (1, start) if enough(start) else (start, min(2 * start, FOLLOW_UP_LIMIT))
     while not enough(hi):
-        lo, hi = hi, 2 * hi
+        lo, hi = hi, min(2 * hi, FOLLOW_UP_LIMIT)
     while hi - lo > 1:
         mid = (lo + hi) // 2
         lo, hi = (lo, mid) if enough(mid) else (mid, hi)

@@ -17,6 +17,7 @@ from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.power import TTestPower
 
 from evaluation.statistics import (
+    FOLLOW_UP_LIMIT,
     Ratings,
     cohens_dz_ci,
     compare_pairs,
@@ -297,6 +298,34 @@ def test_no_study_detects_a_zero_effect():
     assert follow_up_sample_size(math.nan, 6) is None
     with pytest.raises(ValueError, match="at least 1"):
         follow_up_sample_size(0.5, 0)
+
+
+@pytest.mark.parametrize("d_z", [1e-17, -1e-9, 0.001])
+def test_an_effect_too_small_to_follow_up_gets_no_size(d_z):
+    """A d_z near 0 once sent the search to n of 10^35, where SciPy's t quantile raised."""
+    assert follow_up_sample_size(d_z, 6) is None
+
+
+def test_the_largest_follow_up_is_the_limit():
+    n = TTestPower().solve_power(effect_size=0.0125, alpha=0.05, power=0.8)
+    assert n < FOLLOW_UP_LIMIT  # about 50,000
+    assert follow_up_sample_size(0.0125, 1) == math.ceil(n)
+    assert follow_up_sample_size(0.008, 1) is None  # about 123,000
+
+
+@pytest.mark.filterwarnings("ignore:Precision loss occurred:RuntimeWarning")
+def test_two_conditions_rated_alike_give_a_report_pair_without_a_follow_up():
+    """Differences whose mean is rounding noise: d_z is about 1e-14, the follow-up n is None."""
+    differences = [0.1, -0.3, 0.2]  # sums to 0 in decimal, not quite in binary
+    ratings = Ratings.from_records(
+        [
+            {"participant": p, "phrase": "p1", "condition": c, "score": score}
+            for p, d in enumerate(differences)
+            for c, score in (("A", 50 + d), ("B", 50))
+        ]
+    )
+    (pair,) = compare_pairs(ratings)
+    assert 0 < abs(pair.d_z) < 1e-12 and pair.follow_up_n is None
 
 
 def test_the_pairs_use_alpha_over_the_number_of_pairs(complete):
