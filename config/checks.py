@@ -70,8 +70,9 @@ def redis_task_backend_has_a_url(app_configs, **kwargs):
 def rate_limits_counted_in_a_shared_cache(app_configs, **kwargs):
     if settings.PARTICIPANT_RATE_LIMIT is None and settings.ENTRY_RATE_LIMIT is None:
         return []
-    backend = settings.CACHES[settings.RATELIMIT_USE_CACHE]["BACKEND"]
-    if backend not in NOT_SHARED_CACHES:
+    alias = settings.RATELIMIT_USE_CACHE
+    backend = settings.CACHES.get(alias, {}).get("BACKEND", f"no cache (CACHES has no {alias!r})")
+    if alias in settings.CACHES and backend not in NOT_SHARED_CACHES:
         return []
     return [
         Error(

@@ -91,7 +91,9 @@ TEMPLATES = [
 DATABASES = {
     "default": dj_database_url.parse(
         env_str("DATABASE_URL", "") or f"sqlite:///{VAR_DIR / 'db.sqlite3'}",
-        conn_max_age=env_int("DATABASE_CONN_MAX_AGE", 0),
+        # Kept for 10 minutes: opening a connection per request was a third of the server's
+        # CPU for a clip report on SQLite and more on PostgreSQL (docs/load.md).
+        conn_max_age=env_int("DATABASE_CONN_MAX_AGE", 600),
         # A kept connection (DATABASE_CONN_MAX_AGE > 0) is tested before a request uses it, so
         # one that a database restart killed is replaced instead of failing that request
         # (tests/load/test_faults.py restarts PostgreSQL under load).
@@ -197,10 +199,9 @@ TASKS = {
 # REDIS_URL none: the RQ backend then fails its checks (headmotion.E002 says what to set).
 RQ_QUEUES = {name: {"URL": REDIS_URL} for name in TASK_QUEUES} if REDIS_URL else {}
 
-# The cache: shared by every gunicorn worker and machine, since it holds the rate-limit counts.
-# Redis when REDIS_URL is set (atomic counts); otherwise a table in the database, made by
-# `manage.py createcachetable` (and by every `migrate`: config.apps), large enough to hold a
-# count per participant without culling.
+# The cache: shared by every gunicorn worker and machine. Redis when REDIS_URL is set;
+# otherwise a table in the database, made by `manage.py createcachetable` (and by every
+# `migrate`: config.apps).
 if REDIS_URL:
     CACHES = {
         "default": {
@@ -215,7 +216,10 @@ else:
             "BACKEND": "django.core.cache.backends.db.DatabaseCache",
             "LOCATION": "headmotion_cache",
             "OPTIONS": {"MAX_ENTRIES": 200_000},
-        }
+        },
+        # The rate limits' counts without Redis: one statement per count, atomic
+        # (evaluation.counters says why not the database cache above).
+        "rate_limits": {"BACKEND": "evaluation.counters.CounterCache"},
     }
 
 # Participant rate limits (django-ratelimit; evaluation.ratelimits, README: Limits). Per
@@ -224,10 +228,10 @@ else:
 # a NAT that puts many participants behind one address. "off" switches a limit off.
 PARTICIPANT_RATE_LIMIT = env_rate("HEADMOTION_PARTICIPANT_RATE_LIMIT", "600/m")
 ENTRY_RATE_LIMIT = env_rate("HEADMOTION_ENTRY_RATE_LIMIT", "300/m")
-RATELIMIT_USE_CACHE = "default"
+RATELIMIT_USE_CACHE = "default" if REDIS_URL else "rate_limits"
 # django-ratelimit knows the django-redis package, not Django's own RedisCache (whose counts are
-# atomic too: Redis INCR), and flags the database cache's counts as not atomic (two requests at
-# the same moment can count once). config.checks has the project's own checks for both.
+# atomic: Redis INCR) nor evaluation.counters (atomic too: one UPDATE ... RETURNING), and flags
+# both. config.checks has the project's own check of the rate limits' cache.
 SILENCED_SYSTEM_CHECKS = ["django_ratelimit.W001", "django_ratelimit.E003"]
 
 # Request limits (README: Configuration). A phrase page with 26 clips posts 27 fields (score_A

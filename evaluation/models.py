@@ -918,3 +918,16 @@ class ExperimentHead(models.Model):
             options["pivot"] = list(self.pivot)
         options.update({k: v for k, v in (("up", self.up), ("facing", self.facing)) if v})
         return options
+
+
+class RateCount(models.Model):
+    """One count of :class:`evaluation.counters.CounterCache` (the participant rate limits'
+    counts when no Redis is set): a cache key, its integer value, and when it expires (seconds
+    since the epoch, so that every database compares it the same way)."""
+
+    key = models.CharField(max_length=255, primary_key=True)
+    value = models.BigIntegerField()
+    expires = models.FloatField(db_index=True)
+
+    def __str__(self):
+        return f"{self.key} = {self.value}"

@@ -14,6 +14,8 @@ SQLITE = {"default": {"ENGINE": "django.db.backends.sqlite3", "NAME": "x"}}
 RQ = {"default": {"BACKEND": "django_tasks_rq.RQBackend"}}
 LOCMEM = {"default": {"BACKEND": "django.core.cache.backends.locmem.LocMemCache"}}
 DB_CACHE = {"default": {"BACKEND": "django.core.cache.backends.db.DatabaseCache", "LOCATION": "t"}}
+COUNTER_CACHE = {"rate_limits": {"BACKEND": "evaluation.counters.CounterCache"}}
+ON_DEFAULT = {"RATELIMIT_USE_CACHE": "default"}
 REDIS_CACHE = {
     "default": {"BACKEND": "django.core.cache.backends.redis.RedisCache", "LOCATION": "redis://x"}
 }
@@ -84,20 +86,36 @@ def ids(check) -> list[str]:
         ),
         (
             deployment.rate_limits_counted_in_a_shared_cache,
-            {"CACHES": LOCMEM},
-            {"CACHES": DB_CACHE},
+            {"CACHES": LOCMEM, **ON_DEFAULT},
+            {"CACHES": DB_CACHE, **ON_DEFAULT},
             "headmotion.E005",
         ),
         (
             deployment.rate_limits_counted_in_a_shared_cache,
-            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": "600/m"},
-            {"CACHES": REDIS_CACHE},
+            {"CACHES": LOCMEM, "RATELIMIT_USE_CACHE": "rate_limits"},  # no such cache
+            {"CACHES": {**LOCMEM, **COUNTER_CACHE}, "RATELIMIT_USE_CACHE": "rate_limits"},
             "headmotion.E005",
         ),
         (
             deployment.rate_limits_counted_in_a_shared_cache,
-            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": None, "ENTRY_RATE_LIMIT": "1/s"},
-            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": None, "ENTRY_RATE_LIMIT": None},
+            {"CACHES": LOCMEM, "PARTICIPANT_RATE_LIMIT": "600/m", **ON_DEFAULT},
+            {"CACHES": REDIS_CACHE, **ON_DEFAULT},
+            "headmotion.E005",
+        ),
+        (
+            deployment.rate_limits_counted_in_a_shared_cache,
+            {
+                "CACHES": LOCMEM,
+                "PARTICIPANT_RATE_LIMIT": None,
+                "ENTRY_RATE_LIMIT": "1/s",
+                **ON_DEFAULT,
+            },
+            {
+                "CACHES": LOCMEM,
+                "PARTICIPANT_RATE_LIMIT": None,
+                "ENTRY_RATE_LIMIT": None,
+                **ON_DEFAULT,
+            },
             "headmotion.E005",
         ),
         (

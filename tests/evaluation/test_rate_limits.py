@@ -1,8 +1,8 @@
 """Participant rate limits (evaluation.ratelimits): a participant's whole run, every request a
 browser makes included, never meets them; a burst gets 429 with Retry-After and a plain page,
 stores nothing and is logged; the counts are per participant (not per address), per address
-only for the consent page, shared through the cache by every process, in the database cache and
-in Redis."""
+only for the consent page, shared through the cache by every process, in the database
+(evaluation.counters) and in Redis."""
 
 import os
 import secrets
@@ -167,6 +167,7 @@ def test_a_cache_that_cannot_be_reached_lets_requests_through_and_is_logged(
             "LOCATION": "redis://127.0.0.1:9/0",  # the discard port: nothing listens
         }
     }
+    settings.RATELIMIT_USE_CACHE = "default"
     answers = {client.get(participant.get_absolute_url()).status_code for _ in range(25)}
     assert answers == {200}
     assert "the cache could not be read; request let through" in caplog.text
@@ -188,6 +189,7 @@ def test_the_limit_counts_in_redis_when_redis_is_the_cache(
             "KEY_PREFIX": prefix,
         }
     }
+    settings.RATELIMIT_USE_CACHE = "default"  # as config.settings sets it with REDIS_URL
     try:
         answers = [client.get(participant.get_absolute_url()).status_code for _ in range(21)]
         assert answers == [200] * 20 + [429]
