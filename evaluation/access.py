@@ -86,9 +86,9 @@ def browser_key(request) -> str:
 def remember_participant(request, participant: Participant) -> None:
     """Make this browser ``participant`` in their experiment, unless it already is someone there:
     opening another participant's link never moves a browser to them."""
-    mapping = dict(request.session.get(SESSION_KEY, {}))
-    mapping.setdefault(participant.experiment.code, participant.code)
-    request.session[SESSION_KEY] = mapping
+    mapping = request.session.get(SESSION_KEY, {})
+    if participant.experiment.code not in mapping:  # else unchanged: no session write
+        request.session[SESSION_KEY] = {**mapping, participant.experiment.code: participant.code}
 
 
 def experiment_for_slug(slug: str) -> Experiment:
