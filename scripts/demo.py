@@ -1,6 +1,6 @@
 """``make demo``: build what the study's survey needs, then serve it on http://127.0.0.1:8000.
 
-1. the procedural corpus (var/corpus; about 2 minutes the first time) - PROCEDURAL DATA;
+1. the procedural corpus (var/corpus; 1.5 to 3 minutes the first time) - PROCEDURAL DATA;
 2. the trained models (committed under models/; see README for why);
 3. the database (var/db.sqlite3), an admin account and the study's experiment
    (``stimuli.study.definition``: its conditions, their models, 9 test phrases);
@@ -85,7 +85,7 @@ def ensure_corpus() -> bool:
             f"error: {CORPUS} (HEADMOTION_CORPUS) is not a corpus; import your recordings into it "
             f"first: python -m synthesis corpus import RECORDINGS/ --out {CORPUS}"
         )
-    say("corpus: building the procedural corpus (about 1.5 minutes on two cores)")
+    say("corpus: building the procedural corpus (1.5 to 3 minutes on two cores)")
     started = time.monotonic()
     build_procedural(CORPUS, progress=progress_bar(2350, "procedural corpus"))
     say(f"corpus: built in {time.monotonic() - started:.0f} s")

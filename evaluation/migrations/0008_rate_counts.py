@@ -3,6 +3,15 @@
 from django.db import migrations, models
 
 
+def unlogged_on_postgresql(apps, schema_editor):
+    """On PostgreSQL the counts skip the write-ahead log: a commit that wrote only them does not
+    wait for a disk flush (honest bench.load run: p95 page loads 446 -> 383 ms, docs/load.md),
+    and after a crash the table starts empty, which costs the rate limits one window's counts."""
+    if schema_editor.connection.vendor == "postgresql":
+        table = schema_editor.quote_name(apps.get_model("evaluation", "RateCount")._meta.db_table)
+        schema_editor.execute(f"ALTER TABLE {table} SET UNLOGGED")
+
+
 class Migration(migrations.Migration):
     dependencies = [
         ("evaluation", "0007_experiment_head_mesh"),
@@ -17,4 +26,5 @@ class Migration(migrations.Migration):
                 ("expires", models.FloatField(db_index=True)),
             ],
         ),
+        migrations.RunPython(unlogged_on_postgresql, migrations.RunPython.noop),
     ]

@@ -103,3 +103,14 @@ def test_no_count_is_lost_when_threads_race(transactional_db):
         thread.join()
     assert cache.get("k") == 400
     assert sorted(counts) == list(range(1, 401))  # every count seen once: none lost, none twice
+
+
+def test_on_postgresql_the_counts_skip_the_write_ahead_log(db):
+    """An unlogged table (migration 0008): committing a count waits for no disk flush."""
+    if connection.vendor != "postgresql":
+        pytest.skip("PostgreSQL only (CI's second run)")
+    with connection.cursor() as cursor:
+        cursor.execute(
+            "SELECT relpersistence FROM pg_class WHERE relname = %s", [RateCount._meta.db_table]
+        )
+        assert cursor.fetchone() == ("u",)
