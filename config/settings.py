@@ -92,7 +92,7 @@ DATABASES = {
     "default": dj_database_url.parse(
         env_str("DATABASE_URL", "") or f"sqlite:///{VAR_DIR / 'db.sqlite3'}",
         # Kept for 10 minutes: opening a connection per request was about a fifth of the server's
-        # CPU for a clip report on SQLite and more on PostgreSQL (docs/load.md).
+        # samples in a profile of a closed-loop SQLite run (docs/load.md).
         conn_max_age=env_int("DATABASE_CONN_MAX_AGE", 600),
         # A kept connection (DATABASE_CONN_MAX_AGE > 0) is tested before a request uses it, so
         # one that a database restart killed is replaced instead of failing that request
