@@ -60,15 +60,7 @@ def _position(digits: str) -> int | None:
 
 def read_chunks(path, first: int, last: int, chunk_size: int = CHUNK_BYTES):
     """Yield the bytes ``first..last`` (inclusive) of the file at ``path``, in chunks."""
-    with open(path, "rb") as handle:
-        handle.seek(first)
-        remaining = last - first + 1
-        while remaining > 0:
-            chunk = handle.read(min(chunk_size, remaining))
-            if not chunk:
-                return
-            remaining -= len(chunk)
-            yield chunk
+    yield from _handle_range(open(path, "rb"), first, last, chunk_size)  # opened when iterated
 
 
 @dataclass(frozen=True)
@@ -124,12 +116,13 @@ def _object_range(remote, first: int, last: int) -> Iterator[bytes]:
     return stream()
 
 
-def _handle_range(handle, first: int, last: int) -> Iterator[bytes]:
+def _handle_range(handle, first: int, last: int, chunk_size: int = CHUNK_BYTES) -> Iterator[bytes]:
+    """Bytes ``first..last`` of an open file, in chunks; the file is closed at the end."""
     with handle:
         handle.seek(first)
         remaining = last - first + 1
         while remaining > 0:
-            chunk = handle.read(min(CHUNK_BYTES, remaining))
+            chunk = handle.read(min(chunk_size, remaining))
             if not chunk:
                 return
             remaining -= len(chunk)

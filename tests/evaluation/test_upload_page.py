@@ -4,10 +4,9 @@ import pytest
 
 from django.contrib.auth.models import Permission, User
 
-from evaluation.models import Condition, Experiment, Phrase, Stimulus
-from tests.evaluation.factories import CONDITIONS
+from evaluation.models import Phrase, Stimulus
 from tests.evaluation.test_uploads import csv_zip, good_rows, stored_files
-from tests.evaluation.upload_media import upload_set, uploaded
+from tests.evaluation.upload_media import draft_experiment, upload_set, uploaded
 
 pytestmark = pytest.mark.django_db
 
@@ -19,10 +18,7 @@ def files(tmp_path_factory):
 
 @pytest.fixture
 def draft(db):
-    experiment = Experiment.objects.create(slug="mine", title="My study", phrases_per_participant=2)
-    for name, role in CONDITIONS:
-        Condition.objects.create(experiment=experiment, name=name, role=role)
-    return experiment
+    return draft_experiment()
 
 
 @pytest.fixture

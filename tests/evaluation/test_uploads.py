@@ -8,11 +8,17 @@ from pathlib import Path
 import pytest
 
 from evaluation import readiness
-from evaluation.models import Condition, Experiment, Participant, Phrase, Response, Stimulus
+from evaluation.models import Participant, Phrase, Response, Stimulus
 from evaluation.uploads import UploadRejected, upload_clip, upload_zip
 from renderer.video import probe_video
 from tests.evaluation.factories import CONDITIONS
-from tests.evaluation.upload_media import csv_text, upload_set, uploaded, zip_upload
+from tests.evaluation.upload_media import (
+    csv_text,
+    draft_experiment,
+    upload_set,
+    uploaded,
+    zip_upload,
+)
 
 pytestmark = pytest.mark.django_db
 NAMES = [name for name, _ in CONDITIONS]
@@ -25,11 +31,7 @@ def files(tmp_path_factory):
 
 @pytest.fixture
 def empty(db):
-    """A draft experiment with the study's four conditions and no phrases."""
-    experiment = Experiment.objects.create(slug="mine", title="My study", phrases_per_participant=2)
-    for name, role in CONDITIONS:
-        Condition.objects.create(experiment=experiment, name=name, role=role)
-    return experiment
+    return draft_experiment()
 
 
 def stored_files(media_root: Path) -> set[Path]:

@@ -10,6 +10,17 @@ from django.core.files.uploadedfile import SimpleUploadedFile
 from tests.evaluation.media import _CODECS, _TONE, _ffmpeg, make_clip
 
 
+def draft_experiment():
+    """A draft experiment with the study's four conditions and no phrases."""
+    from evaluation.models import Condition, Experiment
+    from tests.evaluation.factories import CONDITIONS
+
+    experiment = Experiment.objects.create(slug="mine", title="My study", phrases_per_participant=2)
+    for name, role in CONDITIONS:
+        Condition.objects.create(experiment=experiment, name=name, role=role)
+    return experiment
+
+
 def make_variant(path: Path, duration_s=1.0, size="240x240", fps=25, audio=True) -> Path:
     """A test-pattern clip; the codec follows the suffix (H.264 for .mp4, VP9 for .webm)."""
     codecs = {".mp4": _CODECS[".mp4"], ".webm": _CODECS[".webm"]}[path.suffix]
