@@ -12,6 +12,7 @@ the nose is a touch ruddier than the rest of the skin so that tests can find it 
 """
 
 from dataclasses import dataclass
+from functools import cache, cached_property
 
 import numpy as np
 import trimesh
@@ -67,6 +68,56 @@ class HeadModel:
     @property
     def n_faces(self) -> int:
         return sum(len(p.mesh.faces) for p in (*self.head_parts, self.neck))
+
+    @cached_property
+    def enclosed(self) -> list[np.ndarray]:
+        """:func:`enclosed_faces` of the head parts, worked out once per model (0.2 s)."""
+        return enclosed_faces(self.head_parts)
+
+
+# How far inside a convex piece (in metres) every corner of a face must lie for the face to count
+# as enclosed: thousands of times the depth buffer's resolution at the camera's distance
+# (24 bits between 0.05 and 10 m: about 1e-6 m at 1 m), so it never ties with the surface.
+ENCLOSED_MARGIN_M = 2e-4
+
+
+def enclosed_faces(parts) -> list[np.ndarray]:
+    """For each of ``parts`` (:class:`HeadPart` that move together), a boolean mask of its faces
+    that lie inside another part's piece: no camera outside the head can see them at any pose.
+
+    The parts overlap (no boolean operations), so about a quarter of the head's faces are buried
+    in another part: the back of the face inside the cranium, the hair's lower rim inside the
+    skull, the inner halves of eyes, nose and ears. The renderer leaves them out of the draw
+    (``docs/encoding.md``: 13 % less CPU a frame).
+
+    Why the pixels stay the same: a piece here is a connected component of a part's mesh; only a
+    convex one (an ellipsoid) is used, and it is then exactly the intersection of the half-spaces
+    of its faces. A face whose three corners are all more than :data:`ENCLOSED_MARGIN_M` inside
+    every one of those half-spaces lies inside that solid. The ray from a camera outside the
+    solid to any point of the face first crosses one of the solid's front faces, which is drawn
+    (closed, consistently wound, sharing its vertices) and nearer at every sample, so the buried
+    face never wins a depth test; dropping it changes no sample. Vertices and normals stay as
+    they are (the normals come from the whole mesh), only the face list shrinks."""
+    pieces = []  # (face normals (F, 3), plane offsets (F,)) of each convex piece
+    for part in parts:
+        for piece in part.mesh.split(only_watertight=True):
+            if piece.is_convex:
+                normals = piece.face_normals
+                offsets = np.einsum("ij,ij->i", normals, piece.vertices[piece.faces[:, 0]])
+                pieces.append((normals, offsets, *piece.bounds))
+    masks = []
+    for part in parts:
+        vertices, faces = part.mesh.vertices, part.mesh.faces
+        mask = np.zeros(len(faces), dtype=bool)
+        for normals, offsets, low, high in pieces:
+            # Only vertices within the piece's box can be inside it (a tenth of the work).
+            near = np.flatnonzero(((vertices > low) & (vertices < high)).all(axis=1))
+            held = np.zeros(len(vertices), dtype=bool)
+            held[near] = ((offsets - vertices[near] @ normals.T) > ENCLOSED_MARGIN_M).all(axis=1)
+            # Corners inside different pieces prove nothing: one piece must hold all three.
+            mask |= held[faces].all(axis=1)
+        masks.append(mask)
+    return masks
 
 
 def _ellipsoid(
@@ -160,6 +211,13 @@ def _neck(*, sections: int) -> trimesh.Trimesh:
     return trimesh.Trimesh(
         vertices=np.concatenate(rings), faces=np.concatenate(faces), process=False
     )
+
+
+@cache
+def default_head() -> HeadModel:
+    """The head every clip uses unless told otherwise (:func:`build_head` with its defaults),
+    built once per process: a batch worker renders many clips. Treat it as read-only."""
+    return build_head()
 
 
 def build_head(detail: int = 3) -> HeadModel:

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from renderer.head import SKIN_RGB, HeadModel, build_head
+from renderer.head import SKIN_RGB, HeadModel, default_head
 from renderer.mesh import HeadMesh
 from renderer.video import EncodeSettings
 from synthesis.motion.maths import euler_to_matrix
@@ -199,18 +199,22 @@ def _light_pose(direction) -> np.ndarray:
     return _look_at((0.0, 0.0, 0.0), np.asarray(direction, float))
 
 
-def _mesh(parts, roughness: float) -> "pyrender.Mesh":
+def _mesh(parts, roughness: float, enclosed=None) -> "pyrender.Mesh":
     """One pyrender mesh of a single primitive holding every part: smooth normals per part,
     each part's colour on its vertices, opaque. One primitive rather than one per part because
     pyrender binds the material and every light again for each primitive, a Python cost that
-    was a third of a frame with the head's eight parts."""
+    was a third of a frame with the head's eight parts. ``enclosed`` (one face mask per part,
+    :attr:`renderer.head.HeadModel.enclosed`) names faces buried inside another part, left out
+    of the draw; the normals still come from the whole parts."""
     positions, normals, colors, indices = [], [], [], []
     n_vertices = 0
-    for part in parts:
+    if enclosed is None:
+        enclosed = [np.zeros(len(part.mesh.faces), dtype=bool) for part in parts]
+    for part, buried in zip(parts, enclosed, strict=True):
         positions.append(part.mesh.vertices)
         normals.append(part.mesh.vertex_normals)
         colors.append(np.column_stack([part.colors, np.ones(len(part.mesh.vertices))]))
-        indices.append(part.mesh.faces + n_vertices)
+        indices.append(part.mesh.faces[~buried] + n_vertices)
         n_vertices += len(part.mesh.vertices)
     material = pyrender.MetallicRoughnessMaterial(
         baseColorFactor=[1.0, 1.0, 1.0, 1.0],
@@ -285,7 +289,9 @@ def build_scene(settings: RenderSettings, head: HeadModel | HeadMesh):
         scene.add_node(neck_node)
         camera, camera_pose = _framing_camera(settings, head)
     else:
-        head_node = scene.add(_mesh(head.head_parts, settings.skin_roughness), name="head")
+        head_node = scene.add(
+            _mesh(head.head_parts, settings.skin_roughness, head.enclosed), name="head"
+        )
         neck_node = scene.add(_mesh([head.neck], settings.skin_roughness), name="neck")
         camera = pyrender.PerspectiveCamera(
             yfov=np.radians(settings.camera_yfov_deg), znear=0.05, zfar=10.0, aspectRatio=1.0
@@ -450,7 +456,7 @@ class HeadRenderer:
             raise RuntimeError("another HeadRenderer is open in this process; close it first")
         self._offscreen = None
         self.settings = settings or RenderSettings()
-        self.head = head or build_head()
+        self.head = head or default_head()
         self.scene, self._head_node, self._neck_node = build_scene(self.settings, self.head)
         size = self.settings.size_px
         self._offscreen = pyrender.OffscreenRenderer(size, size)
