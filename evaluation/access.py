@@ -11,6 +11,7 @@ import hashlib
 from django.http import Http404
 from django.shortcuts import get_object_or_404
 
+from evaluation.compiled import CompiledQuery
 from evaluation.models import AttentionCheck, Experiment, PageView, Participant, Stimulus
 
 SESSION_KEY = "survey_participants"
@@ -21,14 +22,39 @@ def experiment_for_code(code: str) -> Experiment:
     return get_object_or_404(Experiment, code=code)
 
 
+# The lookups every clip report, page and media request makes, compiled once per process
+# (evaluation.compiled says why). The sample values only mark where each value goes.
+_PARTICIPANT = CompiledQuery(
+    lambda code: Participant.objects.select_related("experiment").filter(code=code).order_by()[:1],
+    samples=("compiled-sample-code",),
+)
+_PARTICIPANT_AND_VIEW = CompiledQuery(
+    lambda code, position: PageView.objects.select_related("participant__experiment")
+    .filter(participant__code=code, position=position)
+    .order_by()[:1],
+    samples=("compiled-sample-code", 32_001),
+)
+_STIMULUS_BY_TOKEN = CompiledQuery(
+    lambda token: Stimulus.objects.select_related("phrase__experiment")
+    .filter(token=token)
+    .order_by()[:1],
+    samples=("compiled-sample-token",),
+)
+
+
 def participant_for_code(code: str) -> Participant:
-    return get_object_or_404(Participant.objects.select_related("experiment"), code=code)
+    """The participant of ``code``, with its experiment; 404 if there is none."""
+    participant = _PARTICIPANT.first(code)
+    if participant is None:
+        raise Http404("No such participant.")
+    return participant
 
 
 def stimulus_for_media(token: str, user) -> Stimulus | AttentionCheck:
     """The clip behind a media URL (a stimulus, or an attention check: one URL scheme for both,
     so that none stands out), only while its experiment is open (or for staff)."""
-    clip = Stimulus.objects.select_related("phrase__experiment").filter(token=token).first()
+    # A token is unique: no ordering (the default one joins the condition and sorts by it).
+    clip = _STIMULUS_BY_TOKEN.first(token)
     experiment = clip.phrase.experiment if clip else None
     if clip is None:
         clip = get_object_or_404(AttentionCheck.objects.select_related("experiment"), token=token)
@@ -38,17 +64,26 @@ def stimulus_for_media(token: str, user) -> Stimulus | AttentionCheck:
     return clip
 
 
-def clip_on_show(participant: Participant, position: int, letter: str):
-    """``(page view, stimulus)`` of clip ``letter`` on ``participant``'s page ``position``, or
-    404: reports are taken only for the page on show now (shown, not yet submitted), and only
-    for its own clips."""
-    if participant.is_complete or position != participant.current_position():
+def participant_and_view(code: str, position: int) -> tuple[Participant, PageView | None]:
+    """The participant of ``code`` (404 if none) and their view of page ``position`` (None if
+    that page was never shown): one query for a shown page, the case of every clip report,
+    the survey's most frequent request (docs/load.md)."""
+    view = _PARTICIPANT_AND_VIEW.first(code, position)
+    if view is None:
+        return participant_for_code(code), None
+    return view.participant, view
+
+
+def clip_on_show(participant: Participant, view: PageView | None, position: int, letter: str):
+    """The clip ``letter`` on ``participant``'s page ``position`` (``view``, from
+    :func:`participant_and_view`), or 404: reports are taken only for the page on show now
+    (shown, not yet submitted), and only for its own clips."""
+    if participant.is_complete or position != participant.current_position() or view is None:
         raise Http404("No such page on show.")
-    view = get_object_or_404(PageView, participant=participant, position=position)
     stimulus = dict(participant.clips_at(position)).get(letter)
     if stimulus is None:
         raise Http404("No such clip.")
-    return view, stimulus
+    return stimulus
 
 
 def external_id(request, name: str) -> str:

@@ -13,6 +13,7 @@ from django.urls import reverse
 from django.utils import timezone
 
 from evaluation import ordering, viewing
+from evaluation.compiled import CompiledQuery
 from stimuli.scales import SCALES, ScoreBand, bands_for
 
 
@@ -346,6 +347,15 @@ class AttentionCheck(models.Model):
         return {"attention_check": self}
 
 
+# A page's stimuli with their phrase, in condition order: compiled once (evaluation.compiled).
+_PAGE_STIMULI = CompiledQuery(
+    lambda phrase_id: Stimulus.objects.filter(phrase_id=phrase_id)
+    .select_related("phrase")
+    .order_by("condition_id"),
+    samples=(987_654_321,),
+)
+
+
 class Participant(models.Model):
     experiment = models.ForeignKey(
         Experiment, on_delete=models.CASCADE, related_name="participants"
@@ -436,11 +446,15 @@ class Participant(models.Model):
 
     def clips_at(self, position: int) -> list[tuple[str, Stimulus]]:
         """``(letter, clip)`` pairs of page ``position`` in this participant's drawn order: the
-        phrase's stimuli and, on a page drawn for one, an :class:`AttentionCheck`."""
-        clips = list(self.phrase_at(position).stimuli.order_by("condition_id"))
+        phrase's stimuli and, on a page drawn for one, an :class:`AttentionCheck`.
+
+        The stimuli come with their phrase in one query (every clip report asks for them)."""
+        clips = _PAGE_STIMULI.run(self.phrase_order[position - 1])
+        if not clips:  # a phrase without stimuli, or one deleted: as phrase_at answers
+            clips = list(self.phrase_at(position).stimuli.order_by("condition_id"))
         check_id = self.attention_pages.get(str(position))
         # A check deleted since it was drawn (never answered: answers protect it) is left out.
-        if check_id and (check := AttentionCheck.objects.filter(pk=check_id).first()):
+        if check_id and (check := AttentionCheck.objects.filter(pk=check_id).order_by().first()):
             clips.append(check)
         order = ordering.clip_order(self.order_seed, position, len(clips))
         return list(zip(ordering.letters(len(clips)), [clips[i] for i in order], strict=True))
@@ -524,7 +538,7 @@ class PageView(models.Model):
     def record_of(cls, participant: Participant, position: int, clips: list) -> viewing.Page:
         """What the server recorded of page ``position`` and its ``clips`` (``(letter,
         stimulus)`` pairs) until now; a page never shown has nothing recorded."""
-        view = cls.objects.filter(participant=participant, position=position).first()
+        view = cls.objects.filter(participant=participant, position=position).order_by().first()
         if view is None:
             return viewing.Page(tuple(viewing.Clip(x, s.duration_s) for x, s in clips), 0.0)
         return view.record(clips)
@@ -532,10 +546,12 @@ class PageView(models.Model):
     def record(self, clips: list) -> viewing.Page:
         """This page's :class:`viewing.Page`, times in seconds since it was first shown."""
         starts, ends, sliders = {}, {}, {}
-        for event in self.clip_events.all():
+        # Unordered: the models' default orderings go through their foreign keys and would join
+        # three to eight tables to sort what ends up in dictionaries (docs/load.md).
+        for event in self.clip_events.order_by():
             times = starts if event.kind == ClipEvent.Kind.START else ends
             times.setdefault(event.clip_key, {})[event.play] = self.seconds_since(event.at)
-        for slider in self.slider_values.all():
+        for slider in self.slider_values.order_by():
             sliders[slider.clip_key] = slider.value
         seen = [
             viewing.Clip(
@@ -557,15 +573,25 @@ class PageView(models.Model):
 
     def record_play(self, clip, kind: str, play: int) -> None:
         """A play's start or end of ``clip`` (a stimulus or an attention check), timed by the
-        server on its first report (a repeat is ignored)."""
-        ClipEvent.objects.get_or_create(page_view=self, play=play, kind=kind, **clip.event_fields())
+        server on its first report (a repeat is ignored).
+
+        One ``INSERT ... ON CONFLICT DO NOTHING``: the unique constraint keeps the first report.
+        ``get_or_create`` took four statements (a read, a savepoint, the insert, its release),
+        each a round trip to PostgreSQL, on the survey's most frequent request (docs/load.md)."""
+        event = ClipEvent(page_view=self, play=play, kind=kind, **clip.event_fields())
+        ClipEvent.objects.bulk_create([event], ignore_conflicts=True)
 
     def record_slider(self, clip, value: int) -> None:
-        """The value the participant set on ``clip``'s slider (the last one counts)."""
-        SliderValue.objects.update_or_create(
-            page_view=self,
-            **clip.event_fields(),
-            defaults={"value": value, "set_at": timezone.now()},
+        """The value the participant set on ``clip``'s slider (the last one counts): one upsert
+        on the clip's unique constraint, where ``update_or_create`` took a locking read and a
+        write in a transaction."""
+        names = clip.event_fields()
+        key = "stimulus" if "stimulus" in names else "attention_check"
+        SliderValue.objects.bulk_create(
+            [SliderValue(page_view=self, value=value, set_at=timezone.now(), **names)],
+            update_conflicts=True,
+            unique_fields=["page_view", key],
+            update_fields=["value", "set_at"],
         )
 
 

@@ -25,6 +25,7 @@ from evaluation.access import (
     clip_on_show,
     experiment_for_code,
     external_id,
+    participant_and_view,
     participant_for_code,
     prolific_id_taken,
     remember_participant,
@@ -87,8 +88,8 @@ def participant_home(request, code):
     if participant.instructions_read_at is None:
         return render(request, "evaluation/instructions.html", {"participant": participant})
     position = participant.current_position()
-    PageView.show(participant, position)  # the page's clock starts at its first showing
-    return _phrase_page(request, participant, position)
+    view = PageView.show(participant, position)  # the page's clock starts at its first showing
+    return _phrase_page(request, participant, position, view=view)
 
 
 @limited("participant")
@@ -138,10 +139,10 @@ def submit_page(request, code, position):
 def clip_event(request, code, position, letter):
     """What the page's script reports of clip ``letter`` on page ``position``: a play's start or
     end, or a slider value, timed by the server's clock. 204 once recorded; a repeat is ignored."""
-    participant = participant_for_code(code)
+    participant, view = participant_and_view(code, position)
     if not participant.experiment.admits(request.user):
         return _not_open(request, participant.experiment)
-    view, stimulus = clip_on_show(participant, position, letter)
+    stimulus = clip_on_show(participant, view, position, letter)
     if refused := _duplicated_fields(request):
         return refused
     form = ClipEventForm(request.POST)
@@ -225,11 +226,12 @@ def _duplicated_fields(request):
     return errors.bad_request_page(request, message)
 
 
-def _phrase_page(request, participant, position, problems=(), status=200):
+def _phrase_page(request, participant, position, problems=(), status=200, view=None):
     """Page ``position`` as the server last recorded it: clips played to their end are shown
-    played, with their sliders enabled, and every slider set shows its value."""
+    played, with their sliders enabled, and every slider set shows its value. ``view`` is the
+    page's :class:`PageView` when the caller has it already."""
     clips = participant.clips_at(position)
-    page = PageView.record_of(participant, position, clips)
+    page = view.record(clips) if view else PageView.record_of(participant, position, clips)
     context = {
         "participant": participant,
         "experiment": participant.experiment,
