@@ -230,6 +230,8 @@ def main():
     if args.repeats < 1 or args.naive_frames < 1 or args.batch_repeats < 1:
         parser.error("--repeats, --naive-frames and --batch-repeats must be at least 1")
     corpus = args.corpus or os.environ.get("HEADMOTION_CORPUS")
+    # Absolute: the baseline's study runs in its own worktree, where a relative path is wrong.
+    corpus = str(Path(corpus).resolve()) if corpus else None
     if args.batch_child:
         batch_child(Path(corpus), args.models, args.batch_child)
         return

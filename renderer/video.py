@@ -1,9 +1,11 @@
 """Frames to video files with the ffmpeg binary that imageio-ffmpeg ships.
 
-Each output (H.264 MP4, VP9 WebM) is one ffmpeg process reading raw frames from a pipe, fed by
-its own writer thread from a bounded queue (:class:`VideoWriter`), so the encoders run on the
-other core while the caller renders, several formats come from one render pass, and the render
-loop waits on a pipe only when an encoder has fallen a whole queue behind. Frames travel by
+The stimulus formats (H.264 MP4, VP9 WebM) come from one ffmpeg process that converts each
+frame once and splits it to both encoders; any other output (the lossless reference) is an
+ffmpeg of its own. Each ffmpeg reads raw frames from a pipe, fed by its own writer thread from a
+bounded queue (:class:`VideoWriter`), so the encoders run on the other core while the caller
+renders, several formats come from one render pass, and the render loop waits on a pipe only
+when an encoder has fallen a whole queue behind. Frames travel by
 reference: a frame's buffer is written to every pipe and handed back to its owner (``release``)
 once the last writer is done with it, so a renderer can draw into a small ring of reused arrays.
 The audio, when given, is padded with silence or cut so that every output lasts exactly
@@ -62,37 +64,33 @@ class EncodeSettings:
     audio_bitrate_kbps: int = 96  # AAC in MP4, Opus in WebM
 
 
-def ffmpeg_command(
+def _input_args(size_px, fps: float, audio: Path | None, pix_fmt: str) -> list[str]:
+    """ffmpeg's arguments up to its outputs: raw frames on stdin, then the audio file."""
+    if pix_fmt not in PIX_FMTS:
+        raise ValueError(f"unknown raw pixel format {pix_fmt!r}; expected one of {list(PIX_FMTS)}")
+    width, height = size_px
+    command = [ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-nostdin", "-y"]
+    command += ["-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", f"{width}x{height}"]
+    command += ["-r", fps_arg(fps), "-i", "pipe:0"]
+    if audio is not None:
+        command += ["-i", str(audio)]
+    return command
+
+
+def _output_args(
     fmt: str,
     out_path: Path,
     *,
-    size_px: tuple[int, int],
     fps: float,
     n_frames: int,
     audio: Path | None,
     encode: EncodeSettings,
-    pix_fmt: str = "rgb24",
-    bottom_up: bool = False,
 ) -> list[str]:
-    """The ffmpeg command line that reads ``n_frames`` raw frames of ``size_px`` (width, height)
-    in ``pix_fmt`` (a key of :data:`PIX_FMTS`) from stdin and writes ``fmt`` ('mp4', 'webm' or
-    :data:`REFERENCE_FORMAT`) to ``out_path``. ``bottom_up`` frames (OpenGL's row order) are
-    flipped by ffmpeg's vflip, which moves row pointers and copies nothing."""
+    """One output's arguments after its video ``-map``: codec, audio, length, file."""
     if fmt not in (*FORMATS, REFERENCE_FORMAT):
         raise ValueError(f"unknown video format {fmt!r}; expected one of {FORMATS}")
-    if pix_fmt not in PIX_FMTS:
-        raise ValueError(f"unknown raw pixel format {pix_fmt!r}; expected one of {list(PIX_FMTS)}")
-    width, height = size_px
     rate = fps_arg(fps)
-    duration_s = n_frames / fps
-    command = [ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-nostdin", "-y"]
-    command += ["-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", f"{width}x{height}", "-r", rate]
-    command += ["-i", "pipe:0"]
-    if audio is not None:
-        command += ["-i", str(audio)]
-    command += ["-map", "0:v:0"]
-    if bottom_up:
-        command += ["-vf", "vflip"]
+    command = []
     if fmt == "mp4":
         command += ["-c:v", "libx264", "-preset", encode.h264_preset, "-crf", str(encode.crf_h264)]
         if encode.h264_tune:
@@ -113,8 +111,63 @@ def ffmpeg_command(
         if codec != "flac":
             command += ["-b:a", f"{encode.audio_bitrate_kbps}k"]
         command += ["-af", "apad"]
-    command += ["-r", rate, "-frames:v", str(n_frames), "-t", f"{duration_s:.6f}"]
+    command += ["-r", rate, "-frames:v", str(n_frames), "-t", f"{n_frames / fps:.6f}"]
     command += ["-f", {"mkv": "matroska"}.get(fmt, fmt), str(out_path)]
+    return command
+
+
+def ffmpeg_command(
+    fmt: str,
+    out_path: Path,
+    *,
+    size_px: tuple[int, int],
+    fps: float,
+    n_frames: int,
+    audio: Path | None,
+    encode: EncodeSettings,
+    pix_fmt: str = "rgb24",
+    bottom_up: bool = False,
+) -> list[str]:
+    """The ffmpeg command line that reads ``n_frames`` raw frames of ``size_px`` (width, height)
+    in ``pix_fmt`` (a key of :data:`PIX_FMTS`) from stdin and writes ``fmt`` ('mp4', 'webm' or
+    :data:`REFERENCE_FORMAT`) to ``out_path``. ``bottom_up`` frames (OpenGL's row order) are
+    flipped by ffmpeg's vflip, which moves row pointers and copies nothing."""
+    if not fps > 0:
+        raise ValueError(f"fps must be positive, got {fps}")
+    output = _output_args(fmt, out_path, fps=fps, n_frames=n_frames, audio=audio, encode=encode)
+    command = _input_args(size_px, fps, audio, pix_fmt) + ["-map", "0:v:0"]
+    if bottom_up:
+        command += ["-vf", "vflip"]
+    return command + output
+
+
+def ffmpeg_split_command(
+    outputs: dict[str, Path],
+    *,
+    size_px: tuple[int, int],
+    fps: float,
+    n_frames: int,
+    audio: Path | None,
+    encode: EncodeSettings,
+    pix_fmt: str = "rgb24",
+    bottom_up: bool = False,
+) -> list[str]:
+    """One ffmpeg for several yuv420p outputs (``outputs``: format -> path, from
+    :data:`FORMATS`): the frames are flipped and converted to yuv420p once, then ``split`` to
+    every encoder, each in its own thread (ffmpeg 7). Against one ffmpeg per format this saves
+    a conversion and a pipe's copy of every frame per extra format (``docs/encoding.md``)."""
+    if not fps > 0:
+        raise ValueError(f"fps must be positive, got {fps}")
+    if len(outputs) < 2 or not set(outputs) <= set(FORMATS):
+        raise ValueError(f"a split needs two or more of {FORMATS}, got {sorted(outputs)}")
+    labels = [f"[v{i}]" for i in range(len(outputs))]
+    chain = ["vflip"] if bottom_up else []
+    chain += ["format=yuv420p", f"split={len(outputs)}"]
+    command = _input_args(size_px, fps, audio, pix_fmt)
+    command += ["-filter_complex", "[0:v]" + ",".join(chain) + "".join(labels)]
+    for label, (fmt, path) in zip(labels, outputs.items(), strict=True):
+        command += ["-map", label]
+        command += _output_args(fmt, path, fps=fps, n_frames=n_frames, audio=audio, encode=encode)
     return command
 
 
@@ -202,8 +255,9 @@ class _FfmpegSink:
 
 
 class VideoWriter:
-    """Encodes frames into every file in ``outputs`` (format -> path) at once: one ffmpeg per
-    file, each fed by its own writer thread from a queue of ``queue_frames`` frames.
+    """Encodes frames into every file in ``outputs`` (format -> path) at once: one ffmpeg for
+    the stimulus formats together (:func:`ffmpeg_split_command`) and one for any other file,
+    each fed by its own writer thread from a queue of ``queue_frames`` frames.
 
     Frames are C-contiguous uint8 arrays of (height, width, channels) with ``pix_fmt``'s
     channels (:data:`PIX_FMTS`), rows top first unless ``bottom_up``. :meth:`write` only queues
@@ -236,19 +290,26 @@ class VideoWriter:
         self.queue_frames = queue_frames
         self.count = 0
         self._sinks: list[_FfmpegSink] = []
+        common = dict(
+            size_px=size_px,
+            fps=fps,
+            n_frames=n_frames,
+            audio=audio,
+            encode=encode,
+            pix_fmt=pix_fmt,
+            bottom_up=bottom_up,
+        )
+        # The stimulus formats share one ffmpeg (one conversion, one pipe); others get their own.
+        stimuli = {fmt: path for fmt, path in outputs.items() if fmt in FORMATS}
         try:
+            if len(stimuli) > 1:
+                label = " + ".join(f"{fmt} {path}" for fmt, path in stimuli.items())
+                command = ffmpeg_split_command(stimuli, **common)
+                self._sinks.append(_FfmpegSink(command, label, queue_frames))
             for fmt, path in outputs.items():
-                command = ffmpeg_command(
-                    fmt,
-                    path,
-                    size_px=size_px,
-                    fps=fps,
-                    n_frames=n_frames,
-                    audio=audio,
-                    encode=encode,
-                    pix_fmt=pix_fmt,
-                    bottom_up=bottom_up,
-                )
+                if len(stimuli) > 1 and fmt in stimuli:
+                    continue
+                command = ffmpeg_command(fmt, path, **common)
                 self._sinks.append(_FfmpegSink(command, f"{fmt} {path}", queue_frames))
         except BaseException:
             self.abort()

@@ -117,3 +117,33 @@ def test_the_writer_hands_each_buffer_back_once_every_encoder_has_it(tmp_path):
         assert writer.finish() == 6
     assert sorted(released) == list(range(6))
     assert probe_video(outputs["webm"]).n_frames == 6
+
+
+def test_the_stimulus_formats_share_one_ffmpeg_and_get_the_frames_one_each_would(tmp_path):
+    frames = [np.full((32, 32, 3), (i * 37) % 256, np.uint8) for i in range(12)]
+    frames = [np.ascontiguousarray(np.roll(f, i, axis=1)) for i, f in enumerate(frames)]
+    shared = {"mp4": tmp_path / "shared.mp4", "webm": tmp_path / "shared.webm"}
+    counts = []
+    with VideoWriter(shared, size_px=(32, 32), fps=25, n_frames=12) as writer:
+        counts.append(len(ffmpeg_children()))
+        for frame in frames:
+            writer.write(frame)
+        writer.finish()
+    assert counts == [1]
+    for fmt in ("mp4", "webm"):  # the same encoder, alone, from the same frames
+        alone = tmp_path / f"alone.{fmt}"
+        with VideoWriter({fmt: alone}, size_px=(32, 32), fps=25, n_frames=12) as writer:
+            for frame in frames:
+                writer.write(frame)
+            writer.finish()
+        np.testing.assert_array_equal(decode_rgb(shared[fmt], 32), decode_rgb(alone, 32))
+
+
+def test_a_reference_file_gets_its_own_ffmpeg_beside_the_shared_one(tmp_path):
+    outputs = {f: tmp_path / f"x.{f}" for f in ("mp4", "webm", "mkv")}
+    with VideoWriter(outputs, size_px=(16, 16), fps=25, n_frames=2) as writer:
+        assert len(ffmpeg_children()) == 2
+        for _ in range(2):
+            writer.write(np.zeros((16, 16, 3), np.uint8))
+        writer.finish()
+    assert all(probe_video(path).n_frames == 2 for path in outputs.values())
