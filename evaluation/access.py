@@ -15,6 +15,7 @@ from evaluation.compiled import CompiledQuery
 from evaluation.models import AttentionCheck, Experiment, PageView, Participant, Stimulus
 
 SESSION_KEY = "survey_participants"
+MAX_POSITION = 32767  # PageView.position is a PositiveSmallIntegerField
 MAX_EXTERNAL_ID = 64
 
 
@@ -68,6 +69,10 @@ def participant_and_view(code: str, position: int) -> tuple[Participant, PageVie
     """The participant of ``code`` (404 if none) and their view of page ``position`` (None if
     that page was never shown): one query for a shown page, the case of every clip report,
     the survey's most frequent request (docs/load.md)."""
+    # A position no page can have never reaches the database (SQLite refuses integers past
+    # 64 bits; the column holds up to 32767).
+    if not 1 <= position <= MAX_POSITION:
+        return participant_for_code(code), None
     view = _PARTICIPANT_AND_VIEW.first(code, position)
     if view is None:
         return participant_for_code(code), None

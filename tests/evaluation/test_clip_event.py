@@ -121,3 +121,9 @@ def test_a_bad_code_is_404(client, db):
 
 def test_the_wrong_method_is_405(client, shown):
     assert client.get(f"/p/{shown.code}/page/1/clips/A/").status_code == 405
+
+
+@pytest.mark.parametrize("position", ["0", "32768", "99999999999", "9" * 30])
+def test_a_position_no_page_can_have_is_404(client, shown, position):
+    response = report(client, shown, "A", position=position, event="start", play=1)
+    assert response.status_code == 404
