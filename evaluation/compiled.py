@@ -26,7 +26,9 @@ class CompiledQuery:
     """``make(*values)`` builds a queryset of model instances whose SQL parameters are exactly
     ``values`` (plain filters on text or integer columns, no ``in`` lists, no expressions on
     them); ``run(*values)`` gives the list the queryset would, compiling it only once per
-    process and database."""
+    thread and database. ``samples`` are distinct values of the right types that mark where
+    each value goes in the compiled parameters. Values are passed to the database as they are
+    (a ``str`` or an ``int`` in the column's range), as Django's preparation leaves such values."""
 
     def __init__(self, make: Callable, samples: tuple):
         self._make = make
