@@ -83,7 +83,8 @@ ENCLOSED_MARGIN_M = 2e-4
 
 def enclosed_faces(parts) -> list[np.ndarray]:
     """For each of ``parts`` (:class:`HeadPart` that move together), a boolean mask of its faces
-    that lie inside another part's piece: no camera outside the head can see them at any pose.
+    that lie inside another convex piece of the head (of any part, its own included): no camera
+    outside the head can see them at any pose.
 
     The parts overlap (no boolean operations), so about a quarter of the head's faces are buried
     in another part: the back of the face inside the cranium, the hair's lower rim inside the
