@@ -132,8 +132,6 @@ def ffmpeg_command(
     in ``pix_fmt`` (a key of :data:`PIX_FMTS`) from stdin and writes ``fmt`` ('mp4', 'webm' or
     :data:`REFERENCE_FORMAT`) to ``out_path``. ``bottom_up`` frames (OpenGL's row order) are
     flipped by ffmpeg's vflip, which moves row pointers and copies nothing."""
-    if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps}")
     output = _output_args(fmt, out_path, fps=fps, n_frames=n_frames, audio=audio, encode=encode)
     command = _input_args(size_px, fps, audio, pix_fmt) + ["-map", "0:v:0"]
     if bottom_up:
@@ -156,8 +154,6 @@ def ffmpeg_split_command(
     :data:`FORMATS`): the frames are flipped and converted to yuv420p once, then ``split`` to
     every encoder, each in its own thread (ffmpeg 7). Against one ffmpeg per format this saves
     a conversion and a pipe's copy of every frame per extra format (``docs/encoding.md``)."""
-    if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps}")
     if len(outputs) < 2 or not set(outputs) <= set(FORMATS):
         raise ValueError(f"a split needs two or more of {FORMATS}, got {sorted(outputs)}")
     labels = [f"[v{i}]" for i in range(len(outputs))]
