@@ -76,8 +76,7 @@ def encode_motion(
         # Two more buffers than a writer queues: one being drawn, one being written to a pipe.
         ring = FrameRing(renderer.raw_shape, writer.queue_frames + 2)
         first = None
-        for index, (rotation, translation) in enumerate(renderer.poses(motion)):
-            buffer = renderer.render_into(ring.take(), rotation, translation)
+        for index, buffer in enumerate(renderer.render_motion(motion, ring.take)):
             if overlay is not None:
                 upright(buffer)[...] = overlay(np.ascontiguousarray(upright(buffer)))
             if index == 0 and first_frame is not None:

@@ -25,7 +25,7 @@ import ctypes.util
 import logging
 import os
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -170,15 +170,26 @@ class RenderSettings:
                 raise ValueError(f"{name} must be in [0, 51], got {getattr(self, name)}")
 
 
+def head_poses(rotations_deg, translations_mm=None) -> np.ndarray:
+    """The (T, 4, 4) model matrices for T frames at once: rotate by Euler angles
+    ``rotations_deg`` (T, 3) = (rx, rz, ry) in degrees, ``R = Rx @ Rz @ Ry``, about the pivot
+    (the origin), then translate by ``translations_mm`` ((T, 3) tx, ty, tz in millimetres, or
+    None for no translation). One call for a whole clip: per frame, the same arithmetic cost
+    0.7 ms of the render thread's Python (a profile of 225 frames, ``docs/encoding.md``)."""
+    rotations = np.asarray(rotations_deg, dtype=np.float64)
+    poses = np.zeros((len(rotations), 4, 4))
+    poses[:, :3, :3] = euler_to_matrix(rotations)
+    poses[:, 3, 3] = 1.0
+    if translations_mm is not None:
+        poses[:, :3, 3] = np.asarray(translations_mm, dtype=float) / 1000.0
+    return poses
+
+
 def head_pose(rotation_deg, translation_mm=None) -> np.ndarray:
-    """The (4, 4) model matrix for one frame: rotate by Euler angles ``rotation_deg`` = (rx, rz,
-    ry) in degrees, ``R = Rx @ Rz @ Ry``, about the pivot (the origin), then translate by
-    ``translation_mm`` (tx, ty, tz in millimetres, or None for no translation)."""
-    pose = np.eye(4)
-    pose[:3, :3] = euler_to_matrix(rotation_deg)
-    if translation_mm is not None:
-        pose[:3, 3] = np.asarray(translation_mm, dtype=float) / 1000.0
-    return pose
+    """The (4, 4) model matrix for one frame (:func:`head_poses` of one row)."""
+    rotation = np.asarray(rotation_deg, dtype=np.float64)[None]
+    translation = None if translation_mm is None else np.asarray(translation_mm)[None]
+    return head_poses(rotation, translation)[0]
 
 
 def _look_at(eye, target) -> np.ndarray:
@@ -328,6 +339,10 @@ class _UniformCachingProgram(ShaderProgram):
             values[name] = key
             super().set_uniform(name, value, unsigned)
 
+    def forget(self, name: str) -> None:
+        """Set ``name`` next time: its value was changed behind this cache's back."""
+        self.__dict__.get("_uniform_values", {}).pop(name, None)
+
     def delete(self):
         self.__dict__.pop("_uniform_values", None)
         super().delete()
@@ -434,6 +449,145 @@ def _read_color_only(gl_renderer, out: np.ndarray, box=None) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class _Draw:
+    """One primitive's draw call as pyrender 0.1.45's ``_bind_and_draw_primitive`` makes it for
+    a lit frame, with every value but the model matrix worked out once."""
+
+    program: ShaderProgram
+    model_location: int
+    vertex_array: int
+    mode: int
+    n_indices: int | None  # None: drawn as arrays of n_positions
+    n_positions: int
+    n_instances: int
+    textures: tuple  # pyrender Textures, bound to units 0, 1, ... in this order
+    blend: bool  # alpha blending (alphaMode "BLEND") rather than (ONE, ZERO)
+    wireframe: bool
+    cull: bool
+    points: bool
+
+
+# The material's textures in the order pyrender binds them to texture units.
+_TEXTURE_ORDER = (
+    ("NORMAL", "normalTexture"),
+    ("OCCLUSION", "occlusionTexture"),
+    ("EMISSIVE", "emissiveTexture"),
+    ("BASE_COLOR", "baseColorTexture"),
+    ("METALLIC_ROUGHNESS", "metallicRoughnessTexture"),
+    ("DIFFUSE", "diffuseTexture"),
+    ("SPECULAR_GLOSSINESS", "specularGlossinessTexture"),
+)
+
+
+class _PoseReplay:
+    """pyrender 0.1.45's lit offscreen forward pass (``Renderer._forward_pass``) for a scene in
+    which only the mesh nodes' poses change from frame to frame: a clip.
+
+    pyrender's pass, per frame and per primitive, looks its program up, sets every camera,
+    light and material uniform again and works out each GL state from the material: about a
+    quarter of the render thread's time per frame (a profile in ``docs/encoding.md``), though
+    none of it changes within a clip. Built after pyrender has drawn one frame of the scene
+    (programs compiled, vertex arrays uploaded, every uniform set), this makes the same GL calls
+    in the same order with only the model matrix worked out per frame, so the pixels are
+    pyrender's (``tests/renderer/test_render.py`` compares them). The camera, lights and
+    materials must not change while it is in use; :meth:`HeadRenderer.render_motion` holds it
+    for one motion only."""
+
+    def __init__(self, gl_renderer, scene, flags: int):
+        from pyrender.constants import GLTF, ProgramFlags, TexFlags
+
+        self._gl, self._scene = gl_renderer, scene
+        self._draws: dict = {}
+        for node in scene.mesh_nodes:
+            draws = []
+            for primitive in node.mesh.primitives:
+                program = gl_renderer._get_primitive_program(
+                    primitive, flags, ProgramFlags.USE_MATERIAL
+                )
+                material = primitive.material
+                textures = tuple(
+                    getattr(material, attribute)
+                    for flag, attribute in _TEXTURE_ORDER
+                    if material.tex_flags & getattr(TexFlags, flag)
+                )
+                draws.append(
+                    _Draw(
+                        program=program,
+                        model_location=GL.glGetUniformLocation(program._program_id, "M"),
+                        vertex_array=primitive._vaid,
+                        mode=primitive.mode,
+                        n_indices=None if primitive.indices is None else primitive.indices.size,
+                        n_positions=len(primitive.positions),
+                        n_instances=1 if primitive.poses is None else len(primitive.poses),
+                        textures=textures,
+                        blend=material.alphaMode == "BLEND",
+                        wireframe=bool(material.wireframe),
+                        cull=not material.doubleSided,
+                        points=primitive.mode == GLTF.POINTS,
+                    )
+                )
+            self._draws[node] = draws
+
+    def draw(self) -> None:
+        """Draw the scene's current poses into the multisampled framebuffer and flush, as
+        ``_forward_pass`` does before it reads the frame back."""
+        gl, scene = self._gl, self._scene
+        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, gl._main_fb_ms)
+        GL.glViewport(0, 0, gl.viewport_width, gl.viewport_height)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glDepthRange(0.0, 1.0)
+        GL.glClearColor(*scene.bg_color)
+        GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+        GL.glEnable(GL.GL_MULTISAMPLE)
+        drawn = False
+        for node in gl._sorted_mesh_nodes(scene):  # pyrender's order, worked out as it does
+            if not node.mesh.is_visible:
+                continue
+            model = np.ascontiguousarray(scene.get_pose(node), dtype=np.float32)
+            for draw in self._draws[node]:
+                drawn = True
+                GL.glUseProgram(draw.program._program_id)
+                GL.glUniformMatrix4fv(draw.model_location, 1, GL.GL_TRUE, model)
+                if isinstance(draw.program, _UniformCachingProgram):
+                    draw.program.forget("M")
+                GL.glBindVertexArray(draw.vertex_array)
+                for unit, texture in enumerate(draw.textures):
+                    GL.glActiveTexture(GL.GL_TEXTURE0 + unit)
+                    texture._bind()
+                GL.glEnable(GL.GL_BLEND)
+                if draw.blend:
+                    GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+                else:
+                    GL.glBlendFunc(GL.GL_ONE, GL.GL_ZERO)
+                GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_LINE if draw.wireframe else GL.GL_FILL)
+                if draw.cull:
+                    GL.glEnable(GL.GL_CULL_FACE)
+                    GL.glCullFace(GL.GL_BACK)
+                else:
+                    GL.glDisable(GL.GL_CULL_FACE)
+                GL.glDisable(GL.GL_PROGRAM_POINT_SIZE)
+                if draw.points:
+                    GL.glEnable(GL.GL_PROGRAM_POINT_SIZE)
+                    GL.glPointSize(gl.point_size)
+                if draw.n_indices is not None:
+                    GL.glDrawElementsInstanced(
+                        draw.mode,
+                        draw.n_indices,
+                        GL.GL_UNSIGNED_INT,
+                        ctypes.c_void_p(0),
+                        draw.n_instances,
+                    )
+                else:
+                    GL.glDrawArraysInstanced(draw.mode, 0, draw.n_positions, draw.n_instances)
+                GL.glBindVertexArray(0)
+        if drawn:
+            GL.glUseProgram(0)
+        GL.glFlush()
+
+
 def upright(raw: np.ndarray) -> np.ndarray:
     """The (H, W, 3) RGB picture, row 0 at the top, of a raw frame from
     :meth:`HeadRenderer.render_into`: a view, no copy."""
@@ -504,6 +658,10 @@ class HeadRenderer:
         nothing, so a caller can cycle a few reused arrays through an encoder. An (H, W, 3)
         ``out`` gets RGB instead (Mesa reads RGB slower, but dropping alpha afterwards in numpy
         is slower still: what :meth:`render` uses)."""
+        self._check_out(out)
+        return self._draw_pose(out, head_pose(rotation_deg, translation_mm), unlit=unlit)
+
+    def _check_out(self, out: np.ndarray) -> None:
         if self._offscreen is None:
             raise RuntimeError("this HeadRenderer is closed")
         size = self.settings.size_px
@@ -513,7 +671,12 @@ class HeadRenderer:
             or not out.flags.c_contiguous
         ):
             raise ValueError(f"out must be a C-contiguous {self.raw_shape} uint8 array")
-        pose = head_pose(rotation_deg, translation_mm)
+
+    def _draw_pose(
+        self, out: np.ndarray, pose: np.ndarray, *, unlit: bool = False, replay=None
+    ) -> np.ndarray:
+        """Draw the head at model matrix ``pose`` into ``out`` (checked by the caller), through
+        pyrender's pass or, when given, ``replay`` (a :class:`_PoseReplay` of this scene)."""
         self.scene.set_pose(self._head_node, pose)
         neck_pose = np.eye(4)
         neck_pose[:3, 3] = pose[:3, 3]
@@ -524,7 +687,11 @@ class HeadRenderer:
             bounds = self._resolve_bounds
             self._resolve_box = None if bounds is None else bounds.resolve_box(self.scene)
             try:
-                self._gl.render(self.scene, flags | RenderFlags.OFFSCREEN)
+                if replay is None:
+                    self._gl.render(self.scene, flags | RenderFlags.OFFSCREEN)
+                else:
+                    replay.draw()
+                    _read_color_only(self._gl, out, self._resolve_box)
             except BaseException:
                 if bounds is not None:
                     bounds.reset()  # the resolved buffer may not hold this frame's box
@@ -537,6 +704,24 @@ class HeadRenderer:
             if out.shape[2] == 4:
                 out[..., 3] = 255
         return out
+
+    def render_motion(self, motion, take: Callable[[], np.ndarray]) -> Iterator[np.ndarray]:
+        """Draw every row of a :class:`synthesis.motion.maths.Motion`, lit, each into a buffer
+        from ``take()`` (a C-contiguous :attr:`raw_shape` uint8 array, as for
+        :meth:`render_into`), and yield the filled buffers in order, lazily. The clip path: the
+        poses are worked out for the whole motion at once, and after pyrender has drawn the
+        first frame the others replay its GL calls with only the poses changed
+        (:class:`_PoseReplay`, the same pixels). Nothing but the poses may change in the scene
+        while this runs. Translations are applied only when the settings ask for them."""
+        data = np.asarray(motion.data, dtype=np.float64)
+        poses = head_poses(data[:, :3], data[:, 3:6] if self.settings.translations else None)
+        replay = None
+        for index, pose in enumerate(poses):
+            out = take()
+            self._check_out(out)
+            yield self._draw_pose(out, pose, replay=replay)
+            if index == 0 and self._framebuffers:
+                replay = _PoseReplay(self._gl, self.scene, RenderFlags.OFFSCREEN)
 
     def render(self, rotation_deg, translation_mm=None, *, unlit: bool = False) -> np.ndarray:
         """One frame of the head rotated by ``rotation_deg`` (rx, rz, ry degrees) and, when given,
