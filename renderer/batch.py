@@ -82,6 +82,7 @@ def _run(job: ClipJob) -> tuple[RenderedClip | None, str | None, float]:
             formats=job.formats,
             settings=job.settings,
             poster=job.poster,
+            contexts=1,  # the batch keeps every core busy with a clip of its own
         )
         return clip, None, time.perf_counter() - start
     except Exception as error:  # reported with the job; the batch goes on

@@ -12,7 +12,8 @@ import logging
 import os
 import queue
 import secrets
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,9 +23,85 @@ from PIL import Image
 from renderer.mesh import HeadMesh, load_head
 from renderer.render import RENDER_LOCK, HeadRenderer, RenderSettings, upright
 from renderer.video import FORMATS, VideoWriter
+from synthesis.motion.maths import Motion
 
 log = logging.getLogger(__name__)
 POSTERS = ("first", "rest")
+
+
+class _Stopped(Exception):
+    """The helper thread of :func:`two_context_frames` was told to stop."""
+
+
+def default_contexts() -> int:
+    """Contexts a clip is drawn with unless told: two where there are two cores to share."""
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
+
+
+def two_context_frames(
+    renderer: HeadRenderer, motion, take: Callable[[], np.ndarray], *, poll_s: float = 0.05
+) -> Iterator[np.ndarray]:
+    """The frames of :meth:`HeadRenderer.render_motion`, in order, drawn alternately by
+    ``renderer`` (the even frames, in this thread) and a :meth:`HeadRenderer.sibling` in a
+    helper thread (the odd frames), so that Mesa's rasteriser draws one frame while the other
+    thread works out and submits the next: 15 % less wall time for the same CPU time when only
+    rendering, measured in ``docs/encoding.md``. Each frame's pixels are those of one context
+    alone. An error in either thread stops both and is raised here; closing the generator
+    early stops and joins the helper."""
+    data = np.asarray(motion.data)
+    odd = Motion(data[1::2], motion.fps) if len(data) > 1 else None
+    done: queue.Queue = queue.Queue(maxsize=2)  # odd frames (or the helper's error), in order
+    stop = threading.Event()
+
+    def helper_take() -> np.ndarray:
+        while True:
+            if stop.is_set():
+                raise _Stopped
+            try:
+                return take(timeout=poll_s)
+            except queue.Empty:
+                continue
+
+    def put(item) -> None:
+        while not stop.is_set():
+            try:
+                done.put(item, timeout=poll_s)
+                return
+            except queue.Full:
+                continue
+        raise _Stopped
+
+    def helper() -> None:
+        try:
+            with renderer.sibling() as second:
+                for buffer in second.render_motion(odd, helper_take):
+                    put(buffer)
+        except _Stopped:
+            pass
+        except BaseException as error:  # raised in the caller's thread, below
+            try:
+                put(error)
+            except _Stopped:
+                pass
+
+    thread = None
+    if odd is not None and odd.n_frames:
+        thread = threading.Thread(target=helper, name="render-odd-frames", daemon=True)
+        thread.start()
+    try:
+        even = renderer.render_motion(Motion(data[0::2], motion.fps), take)
+        for index in range(len(data)):
+            if index % 2 == 0:
+                yield next(even)
+            else:
+                item = done.get()
+                if isinstance(item, BaseException):
+                    raise item
+                yield item
+    finally:
+        stop.set()
+        if thread is not None:
+            thread.join()
 
 
 class FrameRing:
@@ -37,8 +114,9 @@ class FrameRing:
         for _ in range(count):
             self._free.put(np.empty(shape, np.uint8))
 
-    def take(self) -> np.ndarray:
-        return self._free.get()
+    def take(self, timeout: float | None = None) -> np.ndarray:
+        """A free buffer; waits for one (raises queue.Empty after ``timeout`` seconds)."""
+        return self._free.get(timeout=timeout)
 
     def give(self, buffer: np.ndarray) -> None:
         self._free.put(buffer)
@@ -53,14 +131,19 @@ def encode_motion(
     overlay: Callable[[np.ndarray], np.ndarray] | None = None,
     progress: Callable[[int, int], None] | None = None,
     first_frame: Callable[[np.ndarray], None] | None = None,
+    contexts: int = 1,
 ) -> int:
     """Render every row of ``motion`` with ``renderer`` and encode the frames into ``outputs``
     (format -> path) concurrently: this thread only draws and reads back into a ring of reused
     buffers; each encoder's writer thread and ffmpeg process take the raw buffer as OpenGL left
     it (RGBA, bottom row first; ffmpeg flips it). ``overlay(frame)`` draws on each (H, W, 3)
     top-down frame; ``first_frame(frame)`` gets a copy of the first (the poster), run while the
-    encoders finish. Returns the number of frames. On any error every encoder is stopped and
-    reaped; the caller removes the partial files."""
+    encoders finish. ``contexts=2`` draws the frames alternately in two OpenGL contexts
+    (:func:`two_context_frames`) where the renderer can have a sibling. Returns the number of
+    frames. On any error every encoder is stopped and reaped; the caller removes the partial
+    files."""
+    if contexts not in (1, 2):
+        raise ValueError(f"contexts must be 1 or 2, got {contexts!r}")
     n_frames = motion.n_frames
     size = renderer.settings.size_px
     with VideoWriter(
@@ -73,17 +156,27 @@ def encode_motion(
         pix_fmt="rgba",
         bottom_up=True,
     ) as writer:
-        # Two more buffers than a writer queues: one being drawn, one being written to a pipe.
-        ring = FrameRing(renderer.raw_shape, writer.queue_frames + 2)
+        two = contexts == 2 and renderer.can_have_sibling and n_frames > 1
+        # Two more buffers than a writer queues (one being drawn, one being written to a pipe),
+        # and with two contexts three more: the helper's frame being drawn and two done.
+        ring = FrameRing(renderer.raw_shape, writer.queue_frames + (5 if two else 2))
         first = None
-        for index, buffer in enumerate(renderer.render_motion(motion, ring.take)):
-            if overlay is not None:
-                upright(buffer)[...] = overlay(np.ascontiguousarray(upright(buffer)))
-            if index == 0 and first_frame is not None:
-                first = np.ascontiguousarray(upright(buffer))
-            writer.write(buffer, release=lambda buffer=buffer: ring.give(buffer))
-            if progress is not None:
-                progress(index + 1, n_frames)
+        frames = (
+            two_context_frames(renderer, motion, ring.take)
+            if two
+            else renderer.render_motion(motion, ring.take)
+        )
+        try:
+            for index, buffer in enumerate(frames):
+                if overlay is not None:
+                    upright(buffer)[...] = overlay(np.ascontiguousarray(upright(buffer)))
+                if index == 0 and first_frame is not None:
+                    first = np.ascontiguousarray(upright(buffer))
+                writer.write(buffer, release=lambda buffer=buffer: ring.give(buffer))
+                if progress is not None:
+                    progress(index + 1, n_frames)
+        finally:
+            frames.close()  # stops and joins a helper thread before the encoders are torn down
         if first is not None:
             first_frame(first)
         return writer.finish()
@@ -118,6 +211,7 @@ def render_clip(
     poster: str = "first",
     overlay: Callable[[np.ndarray], np.ndarray] | None = None,
     head: str | Path | HeadMesh | None = None,
+    contexts: int | None = None,
 ) -> RenderedClip:
     """Render ``motion`` (a :class:`synthesis.motion.maths.Motion`: (T, 6) rows at ``motion.fps``) to
     ``out_dir/<stem>.mp4``, ``<stem>.webm`` (those in ``formats``) and the poster
@@ -131,11 +225,16 @@ def render_clip(
     ``progress(frames_done, n_frames)`` is called after each frame. ``head`` is the built-in
     head (None), a mesh file loaded with :func:`renderer.mesh.load_head`'s defaults (its report
     is logged), or a :class:`renderer.mesh.HeadMesh` already loaded with chosen pivot and axes.
+    ``contexts`` is 1 or 2 OpenGL contexts drawing alternate frames (default
+    :func:`default_contexts`; a batch that keeps every core busy with clips of its own wants 1).
     Existing files of the same names are replaced. Raises ValueError for an empty motion, unknown
     formats or a stem that is not a plain file name; :class:`renderer.mesh.MeshError` (a
     ValueError) for a mesh file that cannot be a head; FileNotFoundError for a missing audio
     file; RuntimeError with ffmpeg's message when encoding fails.
     """
+    contexts = default_contexts() if contexts is None else contexts
+    if contexts not in (1, 2):
+        raise ValueError(f"contexts must be 1 or 2, got {contexts!r}")
     if poster not in POSTERS:
         raise ValueError(f"poster must be one of {POSTERS}, got {poster!r}")
     formats = tuple(formats)
@@ -174,6 +273,7 @@ def render_clip(
                 audio=audio,
                 overlay=overlay,
                 progress=progress,
+                contexts=contexts,
                 first_frame=(
                     (lambda frame: Image.fromarray(frame).save(temporary["png"], format="PNG"))
                     if poster == "first"

@@ -588,6 +588,17 @@ class _PoseReplay:
         GL.glFlush()
 
 
+def _destroy_context_only(platform) -> None:
+    """pyrender's ``EGLPlatform.delete_context`` without its ``eglTerminate``, which would end
+    the display that every other context of the process shares."""
+    from OpenGL.EGL import EGL_NO_CONTEXT, EGL_NO_SURFACE, eglDestroyContext, eglMakeCurrent
+
+    if platform._egl_display is not None and platform._egl_context is not None:
+        eglMakeCurrent(platform._egl_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT)
+        eglDestroyContext(platform._egl_display, platform._egl_context)
+    platform._egl_context = platform._egl_display = None
+
+
 def upright(raw: np.ndarray) -> np.ndarray:
     """The (H, W, 3) RGB picture, row 0 at the top, of a raw frame from
     :meth:`HeadRenderer.render_into`: a view, no copy."""
@@ -599,14 +610,19 @@ class HeadRenderer:
 
     Use as a context manager, or call :meth:`close`. Frames are (size_px, size_px, 3) uint8 RGB,
     row 0 at the top. Only one may be open per process at a time (RuntimeError otherwise: with
-    pyrender's EGL platform, closing one context breaks the others). Not thread-safe: take
-    :data:`RENDER_LOCK` around its whole life when several threads of one process may render.
+    pyrender's EGL platform, closing one context breaks the others), though it may have a
+    :meth:`sibling` for another thread. Not thread-safe: take :data:`RENDER_LOCK` around its
+    whole life when several threads of one process may render.
     """
 
     def __init__(
-        self, settings: RenderSettings | None = None, head: HeadModel | HeadMesh | None = None
+        self,
+        settings: RenderSettings | None = None,
+        head: HeadModel | HeadMesh | None = None,
+        *,
+        _sibling: bool = False,
     ):
-        if _open_renderers:
+        if _open_renderers and not _sibling:
             raise RuntimeError("another HeadRenderer is open in this process; close it first")
         self._offscreen = None
         self.settings = settings or RenderSettings()
@@ -614,7 +630,12 @@ class HeadRenderer:
         self.scene, self._head_node, self._neck_node = build_scene(self.settings, self.head)
         size = self.settings.size_px
         self._offscreen = pyrender.OffscreenRenderer(size, size)
-        _open_renderers.add(id(self))
+        if _sibling:
+            # Destroy only this context when closed: the display stays for the first renderer.
+            platform = self._offscreen._platform
+            platform.delete_context = lambda: _destroy_context_only(platform)
+        else:
+            _open_renderers.add(id(self))
         # pyrender 0.1.45 internals (the version is pinned): the GL renderer and its platform.
         self._gl = self._offscreen._renderer
         self._platform = self._offscreen._platform
@@ -643,6 +664,23 @@ class HeadRenderer:
             self._offscreen.delete()
             self._offscreen = None
             _open_renderers.discard(id(self))
+
+    @property
+    def can_have_sibling(self) -> bool:
+        """Whether :meth:`sibling` works here: on EGL with framebuffer objects (not OSMesa)."""
+        return self._framebuffers and os.environ.get("PYOPENGL_PLATFORM") == "egl"
+
+    def sibling(self) -> "HeadRenderer":
+        """A second renderer of the same settings and head, with its own context and scene, for
+        drawing other frames of the same clip in another thread while this one is open: call it
+        in that thread (it makes its context current there) and close it there, before this one
+        is closed. The two contexts share Mesa's rasteriser threads, so while one thread works
+        out its next frame the rasteriser draws the other's (``docs/encoding.md``)."""
+        if self._offscreen is None:
+            raise RuntimeError("this HeadRenderer is closed")
+        if not self.can_have_sibling:
+            raise RuntimeError("a sibling renderer needs EGL with framebuffer objects")
+        return HeadRenderer(self.settings, self.head, _sibling=True)
 
     @property
     def raw_shape(self) -> tuple[int, int, int]:

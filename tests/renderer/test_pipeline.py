@@ -48,7 +48,9 @@ def ffmpeg_children() -> list[int]:
 
 
 def writer_threads() -> list[threading.Thread]:
-    return [t for t in threading.enumerate() if t.name.startswith("ffmpeg-") and t.is_alive()]
+    """The encoders' writer threads and the second context's thread still alive."""
+    names = ("ffmpeg-", "render-odd-frames")
+    return [t for t in threading.enumerate() if t.name.startswith(names) and t.is_alive()]
 
 
 @pytest.mark.slow
@@ -66,6 +68,49 @@ def test_the_concurrent_path_encodes_exactly_the_frames_of_a_serial_render(tmp_p
     np.testing.assert_array_equal(decoded, serial)
     assert len({frame.tobytes() for frame in serial}) == n_frames  # every frame differs
     assert probe_video(outputs["mp4"]).n_frames == n_frames
+
+
+@pytest.mark.slow
+def test_two_contexts_encode_exactly_the_frames_of_one(tmp_path):
+    n_frames = 3 * (QUEUE_FRAMES + 2) + 1  # odd: the first context draws the last frame
+    motion = turning(n_frames)
+    with HeadRenderer(SMALL) as renderer:
+        serial = np.stack(list(renderer.frames(motion)))
+        outputs = {"mkv": tmp_path / "lossless.mkv"}
+        assert renderer.can_have_sibling
+        assert encode_motion(renderer, motion, outputs, contexts=2) == n_frames
+    np.testing.assert_array_equal(decode_rgb(outputs["mkv"], 96), serial)
+    assert writer_threads() == []
+
+
+def test_an_error_in_the_second_context_stops_the_clip_and_leaves_nothing(tmp_path, monkeypatch):
+    original = HeadRenderer.sibling
+
+    def failing_sibling(self):
+        second = original(self)
+
+        def render_motion(motion, take):
+            yield from iter([take(), take()])
+            raise OSError("the second context failed")
+
+        second.render_motion = render_motion
+        return second
+
+    monkeypatch.setattr(HeadRenderer, "sibling", failing_sibling)
+    out = tmp_path / "out"
+    with pytest.raises(OSError, match="the second context failed"):
+        render_clip(turning(40), out, settings=SMALL, contexts=2)
+    assert list(out.iterdir()) == []
+    assert ffmpeg_children() == [] and writer_threads() == []
+    monkeypatch.undo()
+    assert render_clip(turning(6), out, settings=SMALL, contexts=2).n_frames == 6  # and after
+
+
+@pytest.mark.parametrize("contexts", [0, 3, "2"])
+def test_render_clip_refuses_a_context_count_it_cannot_use(tmp_path, contexts):
+    with pytest.raises(ValueError, match="contexts must be 1 or 2"):
+        render_clip(turning(3), tmp_path, settings=SMALL, contexts=contexts)
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow
@@ -92,7 +137,7 @@ def test_an_encoder_dying_mid_clip_stops_the_clip_and_leaves_nothing(tmp_path):
             killed.append(victim)
 
     with pytest.raises(RuntimeError, match="ffmpeg failed"):
-        render_clip(turning(150), out, settings=SMALL, progress=kill_one_encoder)
+        render_clip(turning(150), out, settings=SMALL, progress=kill_one_encoder, contexts=2)
     assert killed
     assert list(out.iterdir()) == []  # no final names, no temporary files
     assert ffmpeg_children() == []  # every ffmpeg reaped, the killed one and the other

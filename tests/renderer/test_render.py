@@ -161,4 +161,3 @@ def test_a_changed_light_or_material_still_reaches_the_shader(renderer):
     assert dimmer.astype(int).sum() < before.astype(int).sum() * 0.95
     assert darker.astype(int).sum() < before.astype(int).sum() * 0.95
     assert np.any(after != before, axis=-1).sum() <= 2
-
