@@ -34,7 +34,13 @@ class _Stopped(Exception):
 
 
 def default_contexts() -> int:
-    """Contexts a clip is drawn with unless told: two where there are two cores to share."""
+    """Contexts a clip is drawn with unless told: two where there are two cores to share, one
+    in a process told to use at most one rasteriser thread (``LP_NUM_THREADS`` 0 or 1: the
+    layout of one worker process per core, as the batch and the app's workers run, where every
+    core already has a clip of its own and a second context adds threads, not speed)."""
+    lp_threads = os.environ.get("LP_NUM_THREADS", "").strip()
+    if lp_threads.isdigit() and int(lp_threads) <= 1:
+        return 1
     return 2 if (os.cpu_count() or 1) >= 2 else 1
 
 

@@ -192,3 +192,20 @@ def test_a_reference_file_gets_its_own_ffmpeg_beside_the_shared_one(tmp_path):
             writer.write(np.zeros((16, 16, 3), np.uint8))
         writer.finish()
     assert all(probe_video(path).n_frames == 2 for path in outputs.values())
+
+
+@pytest.mark.parametrize(
+    "lp_threads, cores, expected",
+    [(None, 2, 2), (None, 1, 1), ("2", 2, 2), ("1", 2, 1), ("0", 8, 1), ("", 2, 2)],
+)
+def test_a_clip_gets_two_contexts_only_where_a_core_would_otherwise_wait(
+    monkeypatch, lp_threads, cores, expected
+):
+    from renderer.clip import default_contexts
+
+    if lp_threads is None:
+        monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("LP_NUM_THREADS", lp_threads)
+    monkeypatch.setattr(os, "cpu_count", lambda: cores)
+    assert default_contexts() == expected
