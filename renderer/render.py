@@ -174,9 +174,16 @@ def head_poses(rotations_deg, translations_mm=None) -> np.ndarray:
     """The (T, 4, 4) model matrices for T frames at once: rotate by Euler angles
     ``rotations_deg`` (T, 3) = (rx, rz, ry) in degrees, ``R = Rx @ Rz @ Ry``, about the pivot
     (the origin), then translate by ``translations_mm`` ((T, 3) tx, ty, tz in millimetres, or
-    None for no translation). One call for a whole clip: per frame, the same arithmetic cost
-    0.7 ms of the render thread's Python (a profile of 225 frames, ``docs/encoding.md``)."""
+    None for no translation). One call for a whole clip: frame by frame, the small NumPy
+    arrays of the same arithmetic were about 6 % of the render thread's time (a profile of 225
+    frames, ``docs/encoding.md``). Raises ValueError for arrays of another shape."""
     rotations = np.asarray(rotations_deg, dtype=np.float64)
+    if rotations.ndim != 2 or rotations.shape[1] != 3:
+        raise ValueError(f"rotations_deg must have shape (T, 3), got {rotations.shape}")
+    if translations_mm is not None and np.shape(translations_mm) != rotations.shape:
+        raise ValueError(
+            f"translations_mm must have shape {rotations.shape}, got {np.shape(translations_mm)}"
+        )
     poses = np.zeros((len(rotations), 4, 4))
     poses[:, :3, :3] = euler_to_matrix(rotations)
     poses[:, 3, 3] = 1.0

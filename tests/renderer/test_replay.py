@@ -138,3 +138,12 @@ def test_head_poses_are_head_pose_row_by_row(seed):
     for rotation, translation, pose in zip(rotations, translations, poses, strict=True):
         np.testing.assert_array_equal(pose, head_pose(rotation, translation))
     assert np.array_equal(head_poses(rotations)[:, :3, 3], np.zeros((9, 3)))
+
+
+@pytest.mark.parametrize(
+    "rotations, translations",
+    [(np.zeros(3), None), (np.zeros((4, 2)), None), (np.zeros((4, 3)), np.zeros((3, 3)))],
+)
+def test_head_poses_refuses_arrays_of_another_shape(rotations, translations):
+    with pytest.raises(ValueError, match="must have shape"):
+        head_poses(rotations, translations)
