@@ -497,7 +497,7 @@ class _PoseReplay:
     none of it changes within a clip. Built after pyrender has drawn one frame of the scene
     (programs compiled, vertex arrays uploaded, every uniform set), this makes the same GL calls
     in the same order with only the model matrix worked out per frame, so the pixels are
-    pyrender's (``tests/renderer/test_render.py`` compares them). The camera, lights and
+    pyrender's (``tests/renderer/test_replay.py`` compares them). The camera, lights and
     materials must not change while it is in use; :meth:`HeadRenderer.render_motion` holds it
     for one motion only."""
 
