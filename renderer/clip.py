@@ -44,6 +44,11 @@ def default_contexts() -> int:
     return 2 if (os.cpu_count() or 1) >= 2 else 1
 
 
+def _check_contexts(contexts) -> None:
+    if contexts not in (1, 2):
+        raise ValueError(f"contexts must be 1 or 2, got {contexts!r}")
+
+
 def two_context_frames(
     renderer: HeadRenderer, motion, take: Callable[[], np.ndarray], *, poll_s: float = 0.05
 ) -> Iterator[np.ndarray]:
@@ -55,7 +60,7 @@ def two_context_frames(
     alone. An error in either thread stops both and is raised here; closing the generator
     early stops and joins the helper."""
     data = np.asarray(motion.data)
-    odd = Motion(data[1::2], motion.fps) if len(data) > 1 else None
+    odd = Motion(data[1::2], motion.fps)
     done: queue.Queue = queue.Queue(maxsize=2)  # odd frames (or the helper's error), in order
     stop = threading.Event()
 
@@ -91,7 +96,7 @@ def two_context_frames(
                 pass
 
     thread = None
-    if odd is not None and odd.n_frames:
+    if len(data) > 1:
         thread = threading.Thread(target=helper, name="render-odd-frames", daemon=True)
         thread.start()
     try:
@@ -148,8 +153,7 @@ def encode_motion(
     (:func:`two_context_frames`) where the renderer can have a sibling. Returns the number of
     frames. On any error every encoder is stopped and reaped; the caller removes the partial
     files."""
-    if contexts not in (1, 2):
-        raise ValueError(f"contexts must be 1 or 2, got {contexts!r}")
+    _check_contexts(contexts)
     n_frames = motion.n_frames
     size = renderer.settings.size_px
     with VideoWriter(
@@ -239,8 +243,7 @@ def render_clip(
     file; RuntimeError with ffmpeg's message when encoding fails.
     """
     contexts = default_contexts() if contexts is None else contexts
-    if contexts not in (1, 2):
-        raise ValueError(f"contexts must be 1 or 2, got {contexts!r}")
+    _check_contexts(contexts)  # before any file is made
     if poster not in POSTERS:
         raise ValueError(f"poster must be one of {POSTERS}, got {poster!r}")
     formats = tuple(formats)
