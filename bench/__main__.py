@@ -7,6 +7,7 @@ BENCHMARKS = (
     "bench.bench_features",
     "bench.bench_models",
     "bench.bench_render",
+    "bench.bench_contexts",
     "bench.bench_ratelimit",
 )
 
