@@ -287,14 +287,16 @@ class RatingAdmin(admin.ModelAdmin):
 class ClipEventInline(admin.TabularInline):
     model = ClipEvent
     extra = 0
-    readonly_fields = ["stimulus", "attention_check", "play", "kind", "at"]
+    readonly_fields = [
+        "stimulus", "attention_check", "seq", "play", "kind", "at", "client_ms", "covered_s",
+    ]  # fmt: skip
     can_delete = False
 
 
 class SliderValueInline(admin.TabularInline):
     model = SliderValue
     extra = 0
-    readonly_fields = ["stimulus", "attention_check", "value", "set_at"]
+    readonly_fields = ["stimulus", "attention_check", "seq", "value", "set_at"]
     can_delete = False
 
 

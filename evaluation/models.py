@@ -543,26 +543,48 @@ class PageView(models.Model):
             return viewing.Page(tuple(viewing.Clip(x, s.duration_s) for x, s in clips), 0.0)
         return view.record(clips)
 
+    @classmethod
+    def record_submit(cls, participant, position: int, clips: list, scores, seqs) -> viewing.Page:
+        """The record of page ``position`` with a submit's ``scores`` (``{letter: score}``) joined
+        to it as slider reports numbered ``seqs`` (``{letter: seq}``; 0: the page sent none), so
+        the value set last on the page counts, whether or not its report arrived."""
+        view = cls.objects.filter(participant=participant, position=position).order_by().first()
+        if view is None:
+            return cls.record_of(participant, position, clips)
+        for letter, clip in clips:
+            if seqs[letter] > 0:
+                view.record_slider(clip, scores[letter], seqs[letter])
+        return view.record(clips)
+
     def record(self, clips: list) -> viewing.Page:
-        """This page's :class:`viewing.Page`, times in seconds since it was first shown."""
+        """This page's :class:`viewing.Page`, times in viewing seconds (:meth:`seconds_since`)."""
         starts, ends, sliders = {}, {}, {}
+        scale = settings.SURVEY_VIEWING_CLOCK_SCALE
         # Unordered: the models' default orderings go through their foreign keys and would join
         # three to eight tables to sort what ends up in dictionaries (docs/load.md).
         for event in self.clip_events.order_by():
             times = starts if event.kind == ClipEvent.Kind.START else ends
-            times.setdefault(event.clip_key, {})[event.play] = self.seconds_since(event.at)
-        for slider in self.slider_values.order_by():
-            sliders[slider.clip_key] = slider.value
-        seen = [
-            viewing.Clip(
-                letter,
-                clip.duration_s,
-                starts.get(clip.record_key, {}),
-                ends.get(clip.record_key, {}),
-                sliders.get(clip.record_key),
+            times.setdefault(event.clip_key, {})[event.play] = viewing.Event(
+                seq=event.seq,
+                arrived_s=self.seconds_since(event.at),
+                client_s=None if event.client_ms is None else event.client_ms / 1000 * scale,
+                covered_s=event.covered_s,
             )
-            for letter, clip in clips
-        ]
+        for slider in self.slider_values.order_by():
+            sliders[slider.clip_key] = slider
+        seen = []
+        for letter, clip in clips:
+            slider = sliders.get(clip.record_key)
+            seen.append(
+                viewing.Clip(
+                    letter,
+                    clip.duration_s,
+                    starts.get(clip.record_key, {}),
+                    ends.get(clip.record_key, {}),
+                    slider=None if slider is None else slider.value,
+                    slider_seq=0 if slider is None else slider.seq,
+                )
+            )
         return viewing.Page(tuple(seen), self.seconds_since(timezone.now()))
 
     def seconds_since(self, moment) -> float:
@@ -571,33 +593,44 @@ class PageView(models.Model):
         real_s = (moment - self.first_shown_at).total_seconds()
         return real_s * settings.SURVEY_VIEWING_CLOCK_SCALE
 
-    def record_play(self, clip, kind: str, play: int) -> None:
-        """A play's start or end of ``clip`` (a stimulus or an attention check), timed by the
-        server on its first report (a repeat is ignored).
+    def record_play(self, clip, kind: str, play: int, seq: int, client_ms: float, covered_s=None):
+        """A play's start or end of ``clip`` (a stimulus or an attention check) as the page
+        reported it: its sequence number, the browser's clock (``client_ms``) and, for an end,
+        the seconds its played ranges cover. Timed by the server on the first report; a repeat
+        (a retry, a replay) is ignored, so the record is the same whatever the order of arrival.
 
         One ``INSERT ... ON CONFLICT DO NOTHING``: the unique constraint keeps the first report.
         ``get_or_create`` took four statements (a read, a savepoint, the insert, its release),
         each a round trip to PostgreSQL, on the survey's most frequent request (docs/load.md)."""
-        event = ClipEvent(page_view=self, play=play, kind=kind, **clip.event_fields())
+        event = ClipEvent(
+            page_view=self, play=play, kind=kind, seq=seq, client_ms=client_ms,
+            covered_s=covered_s, **clip.event_fields(),
+        )  # fmt: skip
         ClipEvent.objects.bulk_create([event], ignore_conflicts=True)
 
-    def record_slider(self, clip, value: int) -> None:
-        """The value the participant set on ``clip``'s slider (the last one counts): one upsert
-        on the clip's unique constraint, where ``update_or_create`` took a locking read and a
-        write in a transaction."""
+    def record_slider(self, clip, value: int, seq: int) -> None:
+        """The value the participant set on ``clip``'s slider, report ``seq`` of the page: the
+        one with the highest sequence number counts, whatever order the reports arrive in.
+
+        An insert that keeps an existing row, then an update that only replaces an older one:
+        two statements, correct under concurrent reports (the insert cannot lose a newer value,
+        the update cannot replace one). ``update_or_create`` took a locking read and a write in
+        a transaction, and knows no order."""
         names = clip.event_fields()
-        key = "stimulus" if "stimulus" in names else "attention_check"
+        now = timezone.now()
         SliderValue.objects.bulk_create(
-            [SliderValue(page_view=self, value=value, set_at=timezone.now(), **names)],
-            update_conflicts=True,
-            unique_fields=["page_view", key],
-            update_fields=["value", "set_at"],
+            [SliderValue(page_view=self, value=value, seq=seq, set_at=now, **names)],
+            ignore_conflicts=True,
+        )
+        SliderValue.objects.filter(page_view=self, seq__lt=seq, **names).update(
+            value=value, seq=seq, set_at=now
         )
 
 
 class ClipEvent(models.Model):
     """A play of a clip starting from its beginning, or reaching its end, as the page's script
-    reported it; ``at`` is the server's clock when the report arrived."""
+    reported it: the browser's account (sequence, clock, played ranges) and the server's clock
+    when the report first arrived (``at``)."""
 
     class Kind(models.TextChoices):
         START = "start", "Play started from the beginning"
@@ -615,7 +648,15 @@ class ClipEvent(models.Model):
     # The browser's number for this play of the clip on this page, from 1.
     play = models.PositiveSmallIntegerField()
     kind = models.CharField(max_length=8, choices=Kind.choices)
+    # When the report first arrived, by the server's clock.
     at = models.DateTimeField(default=timezone.now)
+    # The page's number for this report (the browser's order of events; 0 before it had one).
+    seq = models.PositiveIntegerField(default=0)
+    # The browser's monotonic clock at the event (performance.timeOrigin + performance.now(),
+    # in ms); null for reports from before the page sent it, which then count as no play.
+    client_ms = models.FloatField(null=True, blank=True)
+    # An end only: seconds of the clip the media element's played ranges covered.
+    covered_s = models.FloatField(null=True, blank=True)
 
     class Meta:
         ordering = ["page_view", "at"]
@@ -668,6 +709,9 @@ class SliderValue(models.Model):
         blank=True,
     )
     value = models.PositiveSmallIntegerField()
+    # The page's number for the report that set ``value``: a higher one replaces it, a lower one
+    # (a late or retried report) does not.
+    seq = models.PositiveIntegerField(default=0)
     set_at = models.DateTimeField(default=timezone.now)
 
     class Meta:

@@ -4,6 +4,8 @@ Every URL carries a random code (experiment, participant, stimulus token); nothi
 receives names a condition or a database id.
 """
 
+import logging
+
 from csp.decorators import csp_exempt
 
 from django.conf import settings
@@ -39,6 +41,8 @@ from evaluation.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
 MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
+# One line per refused page POST, naming the rule (evaluation.viewing); no participant data.
+log = logging.getLogger("evaluation.viewing")
 EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
 
 
@@ -123,9 +127,12 @@ def submit_page(request, code, position):
     form = PageRatingForm(request.POST, letters=[letter for letter, _ in clips])
     if not form.is_valid():
         return _phrase_page(request, participant, position, form.messages(), status=400)
-    page = PageView.record_of(participant, position, clips)
+    page = PageView.record_submit(participant, position, clips, form.scores(), form.sequences())
     if refused := viewing.refusals(page, form.scores()):
-        return _phrase_page(request, participant, position, refused, status=400)
+        for refusal in refused:
+            log.info("page refused rule=%s request=%s", refusal.rule, request.request_id)
+        problems = [refusal.message for refusal in refused]
+        return _phrase_page(request, participant, position, problems, status=400)
     try:
         with transaction.atomic():
             participant.store_page(position, clips, page, form.scores())
@@ -138,7 +145,9 @@ def submit_page(request, code, position):
 @require_POST
 def clip_event(request, code, position, letter):
     """What the page's script reports of clip ``letter`` on page ``position``: a play's start or
-    end, or a slider value, timed by the server's clock. 204 once recorded; a repeat is ignored."""
+    end, or a slider value, with the page's sequence number and the browser's measurements; the
+    server notes when it arrived. 204 once recorded; a repeat or a replay changes nothing, so the
+    page's script retries until it gets an answer."""
     participant, view = participant_and_view(code, position)
     if not participant.experiment.admits(request.user):
         return _not_open(request, participant.experiment)
@@ -148,11 +157,14 @@ def clip_event(request, code, position, letter):
     form = ClipEventForm(request.POST)
     if not form.is_valid():
         return errors.bad_request_page(request, " ".join(form.messages()))
-    event = form.cleaned_data["event"]
-    if event == "slider":
-        view.record_slider(stimulus, form.cleaned_data["value"])
+    report = form.cleaned_data
+    if report["event"] == "slider":
+        view.record_slider(stimulus, report["value"], report["seq"])
     else:
-        view.record_play(stimulus, event, form.cleaned_data["play"])
+        view.record_play(
+            stimulus, report["event"], report["play"], report["seq"], report["client_ms"],
+            report["covered_s"] if report["event"] == "end" else None,
+        )  # fmt: skip
     return HttpResponse(status=204)
 
 
@@ -232,14 +244,19 @@ def _phrase_page(request, participant, position, problems=(), status=200, view=N
     page's :class:`PageView` when the caller has it already."""
     clips = participant.clips_at(position)
     page = view.record(clips) if view else PageView.record_of(participant, position, clips)
+    viewed = page.viewed()
     context = {
         "participant": participant,
         "experiment": participant.experiment,
         "position": position,
         "clips": [
-            (x, stimulus, seen) for (x, stimulus), seen in zip(clips, page.clips, strict=True)
+            (x, stimulus, seen, viewed[x])
+            for (x, stimulus), seen in zip(clips, page.clips, strict=True)
         ],
-        "every_clip_viewed": all(seen.viewed for seen in page.clips),
+        "last_seq": page.last_seq,
+        "every_clip_viewed": all(viewed.values()),
+        "every_clip_rated": all(seen.slider is not None for seen in page.clips),
+        "clock_scale": settings.SURVEY_VIEWING_CLOCK_SCALE,
         "own_link": request.build_absolute_uri(participant.get_absolute_url()),
         "errors": problems,
         "mute_clips": settings.SURVEY_MUTE_CLIPS,

@@ -9,8 +9,10 @@ One participant, in order:
    caches them), every clip's poster and its video (the first ``<source>``, as Chromium picks
    WebM) with ``Range: bytes=0-`` as ``preload="auto"`` does, read to the end; then, one clip at
    a time as the page allows, the play's ``start`` report, a wait for the clip's length, its
-   ``end`` report and the slider's value (``.../clips/<letter>/``); then the page's ``POST``
-   with every ``score_<letter>`` and the token; the server answers 302 to ``/p/<code>/``;
+   ``end`` report and the slider's value (``.../clips/<letter>/``), each numbered from the
+   page's ``data-seq`` and carrying the client's clock as the page's do; then the page's
+   ``POST`` with every ``score_<letter>``, its ``seq_<letter>`` and the token; the server
+   answers 302 to ``/p/<code>/``;
 4. the end page with the completion code.
 
 Every step reads what the server sent (the page is parsed for its clips, report URLs and play
@@ -53,6 +55,7 @@ class Page:
 
     kind: str = "other"  # consent, instructions, phrase, done, other
     csrf: str = ""
+    seq: int = 0  # the last report number the server knows of (the form's data-seq)
     form_action: str = ""
     position: int = 0
     clips: list[Clip] = field(default_factory=list)
@@ -76,6 +79,7 @@ class _PageParser(HTMLParser):
             page.kind = "consent"
         elif tag == "form" and a.get("id") == "rating-form":
             page.kind, page.form_action = "phrase", a.get("action", "")
+            page.seq = int(a.get("data-seq", "0"))
         elif tag == "form" and (a.get("action") or "").endswith("/start/"):
             page.kind, page.form_action = "instructions", a["action"]
         elif tag == "section" and "clip" in classes:
@@ -239,17 +243,35 @@ class Participant:
         return random.Random(f"{self.index}-{position}-{letter}").randint(0, 100)
 
     async def rate(self, page: Page) -> None:
+        """Play every clip and set its slider, reporting as the page's script does: each
+        report numbered, with the client's clock scaled back to the server's viewing clock."""
         await self.fetch_media(page)
-        scores = {}
+        scores, seqs = {}, {}
+        seq = page.seq
+
+        async def report(clip: Clip, **fields) -> int:
+            nonlocal seq
+            seq += 1
+            await self.report(clip, page.csrf, seq=seq, **fields)
+            return seq
+
         for clip in page.clips:  # one clip plays at a time
             play = clip.plays + 1
-            await self.report(clip, page.csrf, event="start", play=play)
+            began_ms = time.time() * 1000
+            await report(clip, event="start", play=play, client_ms=f"{began_ms:.1f}")
             await asyncio.sleep(self.run.clip_wait_s(clip))
-            await self.report(clip, page.csrf, event="end", play=play)
+            # The page plays at playbackRate = the clock scale, and measures real time.
+            ended_ms = began_ms + self.run.clip_wait_s(clip) * 1000
+            covered_s = self.run.clip_wait_s(clip) * self.run.clock_scale
+            await report(
+                clip, event="end", play=play, client_ms=f"{max(ended_ms, time.time() * 1000):.1f}",
+                covered_s=f"{covered_s:.3f}",
+            )  # fmt: skip
             scores[clip.letter] = self.score(page.position, clip.letter)
-            await self.report(clip, page.csrf, event="slider", value=scores[clip.letter])
+            seqs[clip.letter] = await report(clip, event="slider", value=scores[clip.letter])
         form = {"csrfmiddlewaretoken": page.csrf}
         form.update({f"score_{letter}": str(score) for letter, score in scores.items()})
+        form.update({f"seq_{letter}": str(number) for letter, number in seqs.items()})
         status, headers, _ = await self.request("submit", "POST", page.form_action, data=form)
         if status != 302:
             raise RuntimeError(f"page {page.position} answered {status}")

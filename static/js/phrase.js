@@ -1,8 +1,14 @@
 // One phrase page. Each clip reports to the server (its section's data-report-url) when a play
-// starts from the beginning and when it ends, and every value set on its slider; the server
-// times the reports with its own clock and decides at Submit what counts (evaluation/viewing.py).
-// One clip plays at a time. A slider is enabled once its clip has played to its end, and holds
-// a rating once it is moved or its Keep button is pressed. One live region speaks each change.
+// starts from the beginning and when it ends, with the browser's own measurements, and every
+// value set on its slider. The server decides at Submit what counts (evaluation/viewing.py,
+// docs/viewing.md); the page only makes sure its account arrives:
+// - every report carries the page's sequence number, so order never depends on the network;
+// - reports wait in an outbox (kept in sessionStorage too, so a reload resends them) and are
+//   retried with backoff until the server answers, sooner when the browser comes back online;
+// - Submit waits until the outbox is empty, and says so when the connection is down.
+// One clip plays at a time. A slider is enabled once its clip has played to its end, and holds a
+// rating once it is moved or its Keep button is pressed; Submit is enabled once every clip has
+// both. One live region speaks each change.
 "use strict";
 
 (function () {
@@ -14,29 +20,142 @@
   const submitHint = document.getElementById("submit-hint");
   const clips = Array.from(form.querySelectorAll(".clip"));
   const videos = clips.map((clip) => clip.querySelector("video"));
-  const inFlight = new Set();
-  const flushes = [];
+  // Benchmarks and tests run the server's viewing clock faster; the clips then play that fast.
+  const clockScale = parseFloat(form.dataset.clockScale || "1");
   const SLIDER_DELAY_MS = 300; // one report per pause in a drag or in a run of arrow presses
-  const FLUSH_LIMIT_MS = 5000; // Submit waits this long at most for reports still on their way
+  const RETRY_MS = [250, 500, 1000, 2000, 4000]; // then every RETRY_MS's last, with jitter
+  // A 4xx answer is final (the page moved on, the report makes no sense) except these.
+  const RETRIED_STATUSES = [408, 425, 429];
+  const storageKey = "headmotion-outbox:" + form.dataset.pageKey;
+
+  // The outbox: reports not yet acknowledged, by sequence number.
+  const kept = loadKept();
+  let seq = Math.max(parseInt(form.dataset.seq, 10) || 0, kept.seq);
+  const outbox = new Map(kept.reports.map((r) => [r.fields.seq, r]));
+  const sending = new Set();
+  const retryTimers = new Map();
+  let submitting = false;
+  let connectionDown = false;
+
+  function loadKept() {
+    try {
+      const value = JSON.parse(sessionStorage.getItem(storageKey));
+      if (value && Array.isArray(value.reports)) return value;
+    } catch (error) {
+      // No storage (a private window may refuse it) or nothing readable: start empty.
+    }
+    return { seq: 0, reports: [] };
+  }
+
+  function keep() {
+    try {
+      sessionStorage.setItem(storageKey, JSON.stringify({ seq, reports: Array.from(outbox.values()) }));
+    } catch (error) {
+      // Storage full or refused: the page still sends and retries; only a reload would lose it.
+    }
+  }
+
+  function clientMs() {
+    // Monotonic within the page, and close to the wall clock across reloads.
+    return performance.timeOrigin + performance.now();
+  }
 
   function report(url, fields) {
-    const body = new URLSearchParams(fields);
-    body.set("csrfmiddlewaretoken", csrfToken);
-    // A lost report is not retried: the server's record shows it at Submit or on a reload.
-    const sent = fetch(url, { method: "POST", body, credentials: "same-origin", keepalive: true })
-      .catch(() => null)
-      .finally(() => inFlight.delete(sent));
-    inFlight.add(sent);
+    seq += 1;
+    const entry = { url, fields: Object.assign({}, fields, { seq }) };
+    outbox.set(seq, entry);
+    keep();
+    send(entry, 0);
+    return seq;
   }
+
+  function acknowledged(entry) {
+    outbox.delete(entry.fields.seq);
+    keep();
+    if (outbox.size === 0) {
+      connectionDown = false;
+      if (submitting) sendForm();
+    }
+  }
+
+  function send(entry, attempt) {
+    const number = entry.fields.seq;
+    if (!outbox.has(number) || sending.has(number)) return;
+    clearTimeout(retryTimers.get(number));
+    retryTimers.delete(number);
+    sending.add(number);
+    const body = new URLSearchParams(entry.fields);
+    body.set("csrfmiddlewaretoken", csrfToken);
+    fetch(entry.url, { method: "POST", body, credentials: "same-origin", keepalive: true })
+      .then((response) => {
+        sending.delete(number);
+        if (response.ok || (response.status < 500 && !RETRIED_STATUSES.includes(response.status))) {
+          acknowledged(entry);
+        } else {
+          retry(entry, attempt);
+        }
+      })
+      .catch(() => {
+        sending.delete(number);
+        retry(entry, attempt);
+      });
+  }
+
+  function retry(entry, attempt) {
+    connectionDown = true;
+    if (submitting) showWaiting();
+    const base = RETRY_MS[Math.min(attempt, RETRY_MS.length - 1)];
+    const delay = base * (0.75 + Math.random() / 2);
+    retryTimers.set(entry.fields.seq, setTimeout(() => send(entry, attempt + 1), delay));
+  }
+
+  function resendAll() {
+    outbox.forEach((entry) => send(entry, 0));
+  }
+
+  window.addEventListener("online", resendAll);
 
   function announce(text) {
     announcer.textContent = text;
   }
 
   function updateSubmit() {
-    const ready = clips.every((clip) => clip.classList.contains("played"));
-    submit.disabled = !ready;
-    if (ready) submitHint.textContent = "Every clip has been played. Rate each one, then press Submit.";
+    if (submitting) return;
+    const played = clips.every((clip) => clip.classList.contains("played"));
+    const rated = clips.every((clip) => !clip.classList.contains("unrated"));
+    submit.disabled = !(played && rated);
+    if (!played) {
+      submitHint.textContent = "Submit becomes available once every clip has been played to its end and rated.";
+    } else if (!rated) {
+      submitHint.textContent = "Every clip has been played. Rate each one to enable Submit.";
+    } else {
+      submitHint.textContent = "Every clip has been played and rated. Press Submit to go on.";
+    }
+  }
+
+  function showWaiting() {
+    const text = connectionDown || !navigator.onLine
+      ? "Your connection seems to be down. Your answers are kept in this page and will be sent " +
+        "when it is back; the page then goes on by itself."
+      : "Sending your answers to the server.";
+    if (submitHint.textContent !== text) {
+      submitHint.textContent = text;
+      announce(text);
+    }
+  }
+
+  function sendForm() {
+    if (outbox.size > 0) {
+      showWaiting();
+      return;
+    }
+    try {
+      sessionStorage.removeItem(storageKey);
+    } catch (error) {
+      // Nothing kept to remove.
+    }
+    // form.submit is the button whose id is "submit"; the form's own method is called instead.
+    HTMLFormElement.prototype.submit.call(form);
   }
 
   function setUp(clip) {
@@ -44,15 +163,20 @@
     const url = clip.dataset.reportUrl;
     const video = clip.querySelector("video");
     const play = clip.querySelector("button.play");
-    const retry = clip.querySelector("button.retry");
-    const keep = clip.querySelector("button.keep");
+    const retryButton = clip.querySelector("button.retry");
+    const keepButton = clip.querySelector("button.keep");
     const slider = clip.querySelector('input[type="range"]');
+    const sliderSeq = form.elements["seq_" + letter];
     const output = clip.querySelector("output");
     const status = clip.querySelector(".clip-status");
     const sources = video.querySelectorAll("source");
-    let playNumber = parseInt(clip.dataset.plays, 10); // the last play the server knows of
+    const waiting = Array.from(outbox.values()).filter((entry) => entry.url === url);
+    // The last play the server or the outbox knows of.
+    let playNumber = Math.max(parseInt(clip.dataset.plays, 10) || 0, ...waiting.map((e) => e.fields.play || 0));
     let fromStart = true; // the next playback starts a new play from the beginning
     let sliderTimer = null;
+    video.defaultPlaybackRate = clockScale;
+    video.playbackRate = clockScale;
 
     function show(text, spoken) {
       status.textContent = text;
@@ -62,20 +186,50 @@
     function failed() {
       show("Clip " + letter + " could not be loaded. Check your connection and load it again.", true);
       play.textContent = "Play clip " + letter;
-      retry.hidden = false;
+      retryButton.hidden = false;
     }
 
     function sendSlider() {
+      clearTimeout(sliderTimer);
       sliderTimer = null;
-      report(url, { event: "slider", value: slider.value });
+      sliderSeq.value = report(url, { event: "slider", value: slider.value });
     }
 
     function rated() {
       clip.classList.remove("unrated");
       output.textContent = "Rating: " + slider.value;
       slider.setAttribute("aria-valuetext", slider.value);
-      if (keep === document.activeElement) slider.focus();
-      keep.hidden = true;
+      if (keepButton === document.activeElement) slider.focus();
+      keepButton.hidden = true;
+      updateSubmit();
+    }
+
+    function playedToEnd() {
+      clip.classList.add("played");
+      slider.disabled = false;
+      keepButton.hidden = !clip.classList.contains("unrated");
+      play.textContent = "Replay clip " + letter;
+      updateSubmit();
+    }
+
+    function coveredSeconds() {
+      // Seconds of the clip inside the element's played ranges (normalised: none overlap).
+      let total = 0;
+      for (let i = 0; i < video.played.length; i += 1) {
+        total += Math.min(video.played.end(i), video.duration) - Math.max(video.played.start(i), 0);
+      }
+      return total;
+    }
+
+    // What the outbox still holds from before a reload shows as the participant left it.
+    waiting.forEach((entry) => {
+      if (entry.fields.event === "end") playedToEnd();
+    });
+    const lastSlider = waiting.filter((e) => e.fields.event === "slider").pop();
+    if (lastSlider && lastSlider.fields.seq > (parseInt(clip.dataset.sliderSeq, 10) || 0)) {
+      slider.value = lastSlider.fields.value;
+      sliderSeq.value = lastSlider.fields.seq;
+      rated();
     }
 
     play.addEventListener("click", () => {
@@ -84,6 +238,7 @@
         return;
       }
       if (video.ended) video.currentTime = 0;
+      video.playbackRate = clockScale;
       video.play().catch((error) => {
         if (error.name !== "AbortError") failed(); // AbortError: paused before it started
       });
@@ -94,11 +249,13 @@
       show("Clip " + letter + " is playing.", true);
     });
     video.addEventListener("playing", () => {
-      // Counted once playback has begun, however late this event comes on a slow device.
+      // Counted once playback has begun; the time is when it began, from the element's own
+      // position, however late this event comes on a slow device.
       if (!fromStart) return;
       fromStart = false;
       playNumber += 1;
-      report(url, { event: "start", play: playNumber });
+      const began = clientMs() - (video.currentTime * 1000) / video.playbackRate;
+      report(url, { event: "start", play: playNumber, client_ms: began.toFixed(1) });
     });
     video.addEventListener("pause", () => {
       if (video.ended) return;
@@ -106,14 +263,15 @@
       show("Clip " + letter + " is paused.", false); // paused by the page or by the participant
     });
     video.addEventListener("ended", () => {
-      report(url, { event: "end", play: playNumber });
+      report(url, {
+        event: "end",
+        play: playNumber,
+        client_ms: clientMs().toFixed(1),
+        covered_s: coveredSeconds().toFixed(3),
+      });
       fromStart = true;
-      clip.classList.add("played");
-      slider.disabled = false;
-      keep.hidden = !clip.classList.contains("unrated");
-      play.textContent = "Replay clip " + letter;
+      playedToEnd();
       show("Clip " + letter + " has been played to its end; its slider is enabled.", true);
-      updateSubmit();
     });
     video.addEventListener("error", failed);
     if (sources.length) sources[sources.length - 1].addEventListener("error", failed);
@@ -125,9 +283,9 @@
         failed();
       }
     }, 1000);
-    retry.addEventListener("click", () => {
+    retryButton.addEventListener("click", () => {
       play.focus();
-      retry.hidden = true;
+      retryButton.hidden = true;
       show("Loading clip " + letter + " again.", true);
       fromStart = true;
       video.load();
@@ -146,27 +304,30 @@
       rated();
       sendSlider();
     });
-    keep.addEventListener("click", () => {
+    keepButton.addEventListener("click", () => {
       rated();
       sendSlider();
     });
-    flushes.push(() => {
-      if (sliderTimer === null) return;
-      clearTimeout(sliderTimer);
-      sendSlider();
-    });
+    return () => {
+      if (sliderTimer !== null) sendSlider();
+    };
   }
 
-  clips.forEach(setUp);
+  const flushes = clips.map(setUp);
+  updateSubmit();
+  resendAll(); // what a reload found in the outbox
+  // Leaving the page (a reload, a link) within a slider's pause: its value goes to the outbox,
+  // so the next page load shows and resends it.
+  window.addEventListener("pagehide", () => flushes.forEach((flush) => flush()));
 
   form.addEventListener("submit", (event) => {
-    // The server compares each score with the last value reported: send those still waiting.
+    // The server takes each score with its report's sequence number: number those still
+    // waiting for the slider's pause, then go on once the outbox is empty.
     event.preventDefault();
-    submit.disabled = true; // a second click would only be refused by the server
+    if (submitting || submit.disabled) return;
     flushes.forEach((flush) => flush());
-    const limit = new Promise((resolve) => setTimeout(resolve, FLUSH_LIMIT_MS));
-    // form.submit is the button whose id is "submit"; the form's own method is called instead.
-    const send = () => HTMLFormElement.prototype.submit.call(form);
-    Promise.race([Promise.all(Array.from(inFlight)), limit]).then(send);
+    submitting = true;
+    submit.disabled = true; // a second click would only be refused by the server
+    sendForm();
   });
 })();

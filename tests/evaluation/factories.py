@@ -171,6 +171,31 @@ def ratings_post(letters, scores=None) -> dict:
 PLAY_SLACK_S = 0.2
 
 
+def honest_reports(participant, position=1, scores=None, start_ms=1.7e12) -> list[tuple]:
+    """The reports an honest page sends, in its order, as ``(letter, fields)`` pairs: per clip in
+    turn a play's start, its end the clip's length (and ``PLAY_SLACK_S``) later by the browser's
+    clock, and the slider's value (default 50, 51, ...)."""
+    clips = participant.clips_at(position)
+    values = ratings_post([x for x, _ in clips], scores)
+    reports, seq, now_ms = [], 0, start_ms
+    for letter, clip in clips:
+        end_ms = now_ms + (clip.duration_s + PLAY_SLACK_S) * 1000
+        for fields in (
+            {"event": "start", "play": 1, "client_ms": now_ms},
+            {"event": "end", "play": 1, "client_ms": end_ms, "covered_s": clip.duration_s},
+            {"event": "slider", "value": values[f"score_{letter}"]},
+        ):
+            seq += 1
+            reports.append((letter, fields | {"seq": seq}))
+        now_ms = end_ms + 500
+    return reports
+
+
+def post_report(client, participant, letter, fields, position=1):
+    """One report of the page's script, as it posts it."""
+    return client.post(f"/p/{participant.code}/page/{position}/clips/{letter}/", fields)
+
+
 def watch_and_rate(participant, position=1, scores=None, plays=1, shown_s_ago=120.0) -> dict:
     """Record on the server, at honest times in the past, that page ``position`` was first
     shown ``shown_s_ago`` seconds ago, every clip played ``plays`` times to its end one after
@@ -184,14 +209,21 @@ def watch_and_rate(participant, position=1, scores=None, plays=1, shown_s_ago=12
     letters = [letter for letter, _ in clips]
     post = ratings_post(letters, scores)
     moment = view.first_shown_at + timedelta(seconds=1)
+    seq = 0
     for letter, clip in clips:
         names = clip.event_fields()  # a stimulus or an attention check
         for play in range(1, plays + 1):
-            ClipEvent.objects.create(page_view=view, play=play, kind="start", at=moment, **names)
-            moment += timedelta(seconds=clip.duration_s + PLAY_SLACK_S)
-            ClipEvent.objects.create(page_view=view, play=play, kind="end", at=moment, **names)
+            for kind, step_s in (("start", 0.0), ("end", clip.duration_s + PLAY_SLACK_S)):
+                moment += timedelta(seconds=step_s)
+                seq += 1
+                ClipEvent.objects.create(
+                    page_view=view, play=play, kind=kind, at=moment, seq=seq,
+                    client_ms=moment.timestamp() * 1000,
+                    covered_s=clip.duration_s if kind == "end" else None, **names,
+                )  # fmt: skip
+        seq += 1
         SliderValue.objects.update_or_create(
-            page_view=view, **names, defaults={"value": post[f"score_{letter}"]}
+            page_view=view, **names, defaults={"value": post[f"score_{letter}"], "seq": seq}
         )
     assert moment < now, "the plays do not fit in shown_s_ago"
     return post

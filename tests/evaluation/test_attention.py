@@ -101,8 +101,9 @@ def test_the_pages_script_reports_the_checks_plays_and_slider(client, person):
     client.get(person.get_absolute_url())
     letter = check_letter(person, position)
     url = f"/p/{person.code}/page/{position}/clips/{letter}/"
-    assert client.post(url, {"event": "start", "play": 1}).status_code == 204
-    assert client.post(url, {"event": "slider", "value": 20}).status_code == 204
+    start = {"event": "start", "play": 1, "seq": 1, "client_ms": 1.7e12}
+    assert client.post(url, start).status_code == 204
+    assert client.post(url, {"event": "slider", "value": 20, "seq": 2}).status_code == 204
     view = person.page_views.get(position=position)
     assert view.clip_events.get().attention_check.instructed_score == 20
     assert view.slider_values.get().value == 20
@@ -126,7 +127,7 @@ def test_a_page_with_a_check_is_stored_only_with_the_check_played(client, person
     ClipEvent.objects.filter(attention_check__isnull=False, kind="end").delete()
     response = submit(client, person, position, data)
     assert response.status_code == 400
-    assert f"Clip {letter}: please play the clip to its end" in response.content.decode()
+    assert f"Clip {letter}: the server has no record of this clip" in response.content.decode()
     assert not AttentionAnswer.objects.exists()
 
 

@@ -38,15 +38,19 @@ def browse_page(client, participant, position) -> list[int]:
     statuses = [client.get(participant.get_absolute_url()).status_code]
     base = f"/p/{participant.code}/page/{position}/clips"
     clips = participant.clips_at(position)
+    seq = 0  # each play is 2 s long by the browser's clock
     for letter, clip in clips:
         statuses.append(client.get(f"/m/{clip.token}.png").status_code)
         for header in ("bytes=0-", "bytes=0-1023", "bytes=2048-"):
             statuses.append(client.get(f"/m/{clip.token}.mp4", HTTP_RANGE=header).status_code)
         for play in range(1, PLAYS + 1):
             for event in ("start", "end"):
-                reply = client.post(f"{base}/{letter}/", {"event": event, "play": play})
+                seq += 1
+                fields = {"event": event, "play": play, "seq": seq, "client_ms": seq * 2000}
+                reply = client.post(f"{base}/{letter}/", fields | {"covered_s": clip.duration_s})
                 statuses.append(reply.status_code)
-        reply = client.post(f"{base}/{letter}/", {"event": "slider", "value": 40})
+        seq += 1
+        reply = client.post(f"{base}/{letter}/", {"event": "slider", "value": 40, "seq": seq})
         statuses.append(reply.status_code)
     backdate(participant, position)
     post = ratings_post([letter for letter, _ in clips], [40] * len(clips))

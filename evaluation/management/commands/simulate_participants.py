@@ -122,19 +122,22 @@ def add_participant(experiment: Experiment, pages: list, seed: int, start) -> Pa
         )
         clips = participant.clips_at(position)
         ratings = []
-        for _, stimulus in clips:
+        for seq, (_, stimulus) in enumerate(clips):
             moment += timedelta(seconds=0.5)
             ClipEvent.objects.create(
-                page_view=view, stimulus=stimulus, play=1, kind="start", at=moment
-            )
+                page_view=view, stimulus=stimulus, play=1, kind="start", at=moment,
+                seq=3 * seq + 1, client_ms=moment.timestamp() * 1000,
+            )  # fmt: skip
             played_s = stimulus.duration_s + PLAY_SLACK_S
             moment += timedelta(seconds=played_s)
             ClipEvent.objects.create(
-                page_view=view, stimulus=stimulus, play=1, kind="end", at=moment
-            )
+                page_view=view, stimulus=stimulus, play=1, kind="end", at=moment,
+                seq=3 * seq + 2, client_ms=moment.timestamp() * 1000,
+                covered_s=stimulus.duration_s,
+            )  # fmt: skip
             score = page.scores[stimulus.condition.name]
             SliderValue.objects.create(
-                page_view=view, stimulus=stimulus, value=score, set_at=moment
+                page_view=view, stimulus=stimulus, value=score, seq=3 * seq + 3, set_at=moment
             )
             ratings.append(
                 Rating(stimulus=stimulus, score=score, play_count=1, seconds_played=played_s)

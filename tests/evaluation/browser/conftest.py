@@ -42,10 +42,30 @@ def page(browser):
     assert not refused, f"the content-security policy refused: {refused}"
 
 
-@pytest.fixture
-def survey(transactional_db, clips, live_server, settings):
-    """An open 3-phrase experiment on the live server; clips muted for a headless browser."""
+# The viewing clock's scale in browser tests whose subject is not timing: the page plays its
+# clips this many times faster (playbackRate) and the server counts its seconds this much faster.
+# The browser's measured plays stay whole at 8 (1.41 to 1.51 s for the 1 s clips, where real time
+# gives 1.04 s); Chromium plays at most 16 times faster.
+CLOCK_SCALE = 8.0
+
+
+@pytest.fixture(autouse=True)
+def headless_survey(settings):
+    """Every browser test: clips muted for a headless browser, and the viewing clock
+    ``CLOCK_SCALE`` times real time (``real_time`` sets it back to 1)."""
     settings.SURVEY_MUTE_CLIPS = True
+    settings.SURVEY_VIEWING_CLOCK_SCALE = CLOCK_SCALE
+
+
+@pytest.fixture
+def real_time(settings):
+    """The viewing clock at real time, for tests whose subject is timing."""
+    settings.SURVEY_VIEWING_CLOCK_SCALE = 1.0
+
+
+@pytest.fixture
+def survey(transactional_db, clips, live_server):
+    """An open 3-phrase experiment on the live server."""
     return build_experiment(
         clips, phrase_count=3, first_pk=FIRST_PK,
         completion_url="https://app.prolific.com/submissions/complete?cc={code}",

@@ -37,6 +37,7 @@ def watch_every_clip_with_mouse(page: Page) -> None:
 def rate_clip_with_mouse(page: Page, letter: str, fraction: float) -> int:
     """Click clip ``letter``'s slider at ``fraction`` of its width; returns the value it shows."""
     slider = page.get_by_label(f"Clip {letter} rating")
+    slider.scroll_into_view_if_needed()
     box = slider.bounding_box()
     page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
     value = int(slider.input_value())
@@ -53,6 +54,43 @@ def submit_and_wait(page: Page) -> None:
     """Press Submit and wait for the next page (Submit first sends the reports still waiting)."""
     with page.expect_navigation():
         page.get_by_role("button", name="Submit").click()
+
+
+# The reports the page's outbox keeps in sessionStorage, not yet acknowledged by the server.
+OUTBOX_SIZE = (
+    "() => Object.keys(sessionStorage).filter(k => k.startsWith('headmotion-outbox:'))"
+    ".map(k => JSON.parse(sessionStorage.getItem(k)).reports.length).reduce((a, b) => a + b, 0)"
+)
+
+
+def outbox_size(page: Page) -> int:
+    return page.evaluate(OUTBOX_SIZE)
+
+
+def wait_for_script(page: Page, predicate: str, timeout_s: float = 15.0) -> None:
+    """Until the function ``predicate`` holds in the page. Not ``wait_for_function``: its polling
+    evaluates a string, which the page's content-security policy forbids (no 'unsafe-eval')."""
+    for _ in range(int(timeout_s * 20)):
+        if page.evaluate(predicate):
+            return
+        page.wait_for_timeout(50)
+    raise AssertionError(f"never held: {predicate}")
+
+
+def wait_for_empty_outbox(page: Page) -> None:
+    """Until every report the page made (a slider's goes 300 ms after its last move) is
+    acknowledged by the server."""
+    page.wait_for_timeout(400)
+    wait_for_script(page, f"() => ({OUTBOX_SIZE})() === 0")
+
+
+def force_submit(page: Page) -> None:
+    """Post the page's form around its Submit button (disabled until every clip is played and
+    rated), as a script could; waits for the server's answer."""
+    with page.expect_navigation():
+        page.evaluate(
+            "() => HTMLFormElement.prototype.submit.call(document.getElementById('rating-form'))"
+        )
 
 
 def rate_and_submit_with_mouse(page: Page, fractions: list[float]) -> list[int]:

@@ -7,8 +7,10 @@ from playwright.sync_api import expect
 
 from evaluation.models import Experiment
 from tests.evaluation.browser.survey_steps import (
+    force_submit,
     rate_clip_with_mouse,
     submit_and_wait,
+    wait_for_empty_outbox,
     watch_every_clip_with_mouse,
 )
 from tests.evaluation.factories import build_experiment
@@ -29,10 +31,9 @@ def violations(page) -> list[str]:
 
 
 @pytest.fixture
-def one_page_survey(transactional_db, clips, live_server, settings):
+def one_page_survey(transactional_db, clips, live_server):
     if not AXE.exists():
         pytest.fail(f"{AXE} is missing: run `npm ci --no-audit --no-fund` (make test does)")
-    settings.SURVEY_MUTE_CLIPS = True
     return build_experiment(
         clips,
         phrase_count=1,
@@ -57,7 +58,8 @@ def test_no_page_of_the_survey_has_an_axe_violation(page, live_server, one_page_
     for letter, fraction in (("A", 0.2), ("B", 0.5), ("C", 0.9)):
         rate_clip_with_mouse(page, letter, fraction)
     found["phrase, played, D not rated"] = violations(page)
-    submit_and_wait(page)
+    wait_for_empty_outbox(page)
+    force_submit(page)  # Submit is disabled; a refusal page all the same
     expect(page.get_by_role("alert")).to_contain_text("Clip D: please rate it")
     found["phrase, refused (400)"] = violations(page)
     page.set_viewport_size({"width": 390, "height": 844})

@@ -18,9 +18,8 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
 @pytest.fixture
-def checked_survey(transactional_db, clips, live_server, settings):
+def checked_survey(transactional_db, clips, live_server):
     """An open 3-phrase experiment with one attention check asking for 20."""
-    settings.SURVEY_MUTE_CLIPS = True
     return build_experiment(clips, phrase_count=3, attention_scores=[20], slug="checked")
 
 

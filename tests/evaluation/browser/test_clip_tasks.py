@@ -16,7 +16,6 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 @pytest.fixture
 def worker(transactional_db, live_server, settings):
     settings.STIMULUS_RENDER = {"size_px": 64}
-    settings.SURVEY_MUTE_CLIPS = True
     process = start_worker()
     yield process
     stop(process)

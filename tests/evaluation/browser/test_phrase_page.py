@@ -6,10 +6,12 @@ from playwright.sync_api import expect
 from evaluation.models import ClipEvent, Rating, Response, SliderValue
 from tests.evaluation.browser.survey_steps import (
     consent_and_start_with_mouse,
+    force_submit,
     open_survey,
     rate_clip_with_mouse,
     rate_with_mouse,
     submit_and_wait,
+    wait_for_empty_outbox,
     wait_for_end,
     watch_clip_with_mouse,
     watch_every_clip_with_mouse,
@@ -84,13 +86,34 @@ def test_starting_a_clip_pauses_the_one_playing(page, live_server, survey):
     assert list(events_a.values_list("kind", "play")) == [("start", 1), ("end", 1)]
 
 
-def test_a_slider_never_set_is_refused_by_the_server_and_the_page_kept(page, live_server, survey):
+def test_submit_is_enabled_only_once_every_clip_is_played_and_rated(page, live_server, survey):
     open_survey(page, live_server, survey)
     consent_and_start_with_mouse(page)
+    submit = page.get_by_role("button", name="Submit")
+    expect(submit).to_be_disabled()
     watch_every_clip_with_mouse(page)
     expect(page.locator("#value-C")).to_have_text("Not rated yet")
     values = {x: rate_clip_with_mouse(page, x, f) for x, f in (("A", 0.2), ("B", 0.7), ("D", 0.9))}
+    expect(submit).to_be_disabled()
+    expect(page.locator("#submit-hint")).to_have_text(
+        "Every clip has been played. Rate each one to enable Submit."
+    )
+    values["C"] = rate_clip_with_mouse(page, "C", 0.4)
+    expect(submit).to_be_enabled()
     submit_and_wait(page)
+    expect(page.locator("#progress")).to_have_text("Phrase 2 / 3")
+    assert sorted(Rating.objects.values_list("score", flat=True)) == sorted(values.values())
+
+
+def test_a_slider_never_set_is_refused_by_the_server_and_the_page_kept(page, live_server, survey):
+    """A page that posts its form around the disabled Submit: the server refuses, and the page
+    comes back with every value set kept."""
+    open_survey(page, live_server, survey)
+    consent_and_start_with_mouse(page)
+    watch_every_clip_with_mouse(page)
+    values = {x: rate_clip_with_mouse(page, x, f) for x, f in (("A", 0.2), ("B", 0.7), ("D", 0.9))}
+    wait_for_empty_outbox(page)
+    force_submit(page)
     expect(page.get_by_role("alert")).to_contain_text(
         "Clip C: please rate it: move its slider, or press its Keep button"
     )
@@ -98,21 +121,25 @@ def test_a_slider_never_set_is_refused_by_the_server_and_the_page_kept(page, liv
     for letter, value in values.items():
         expect(page.get_by_label(f"Clip {letter} rating")).to_have_value(str(value))
     expect(page.get_by_label("Clip C rating")).to_be_enabled()
-    expect(page.get_by_role("button", name="Submit")).to_be_enabled()
+    expect(page.get_by_role("button", name="Submit")).to_be_disabled()
     rate_clip_with_mouse(page, "C", 0.4)
     submit_and_wait(page)
     expect(page.locator("#progress")).to_have_text("Phrase 2 / 3")
 
 
-def test_a_clip_played_fast_does_not_count(page, live_server, survey):
+def test_a_clip_played_fast_does_not_count(page, live_server, survey, real_time):
     open_survey(page, live_server, survey)
     consent_and_start_with_mouse(page)
-    page.evaluate("() => { document.getElementById('video-B').playbackRate = 4; }")
+    # Whatever sets the rate (an extension, the console), once playback has begun.
+    page.evaluate(
+        "() => { const v = document.getElementById('video-B');"
+        " v.addEventListener('playing', () => { v.playbackRate = 4; }); }"
+    )
     watch_every_clip_with_mouse(page)
     rate_with_mouse(page, [0.2, 0.4, 0.6, 0.8])
     submit_and_wait(page)
     expect(page.get_by_role("alert")).to_contain_text(
-        "Clip B: please play the clip to its end before rating it."
+        "Clip B: your browser measured its play as 0.3 s of a 1.0 s clip."
     )
     expect(page.get_by_label("Clip B rating")).to_be_disabled()
     assert Response.objects.count() == 0

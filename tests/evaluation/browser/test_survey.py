@@ -92,6 +92,8 @@ def test_sliders_stay_disabled_until_their_clip_has_ended(page, live_server, sur
     expect(page.get_by_role("button", name="Submit")).to_be_disabled()
     for letter in ("A", "C", "D"):
         watch_clip_with_mouse(page, letter)
+    expect(page.get_by_role("button", name="Submit")).to_be_disabled()  # until rated
+    rate_with_mouse(page, [0.2, 0.4, 0.6, 0.8])
     expect(page.get_by_role("button", name="Submit")).to_be_enabled()
 
 
