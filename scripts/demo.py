@@ -50,6 +50,7 @@ SIMULATED_VARIABLE = "DEMO_SIMULATED"
 # As the README's deployment section says: two workers for two cores, threads so that streaming
 # clips (each page preloads every clip) does not hold a whole worker.
 GUNICORN_ARGS = [
+    "-c", "config/gunicorn.py",  # the keep-alive every deployment shares
     "config.wsgi:application",
     "--bind", ADDRESS,
     "--workers", "2",

@@ -147,7 +147,7 @@ class Server:
         """Start gunicorn (in a process group of its own) and wait until it answers."""
         self.log_path = self.scratch / f"gunicorn-{int(time.time() * 1000)}.log"
         command = [
-            sys.executable, "-m", "gunicorn", "config.wsgi:application",
+            sys.executable, "-m", "gunicorn", "-c", "config/gunicorn.py", "config.wsgi:application",
             "--bind", f"127.0.0.1:{self.port}",
             "--workers", str(WORKERS), "--threads", str(THREADS),
             "--graceful-timeout", "5",
