@@ -19,7 +19,7 @@ DEMO_ARGS ?=
 
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test test-quick lint bench models clean-venv
+.PHONY: demo test test-quick test-browser-repeat lint bench models clean-venv
 
 $(DEB_STAMP):
 	@mkdir -p $(VENV)
@@ -49,14 +49,23 @@ $(NODE_STAMP): package.json package-lock.json
 demo: $(STAMP)
 	$(if $(CORPUS),HEADMOTION_CORPUS=$(CORPUS)) $(if $(MODELS),HEADMOTION_MODELS=$(MODELS)) $(PY) -m scripts.demo $(DEMO_ARGS)
 
-# On SQLite (the default database), then again on DATABASE_URL's database when it is set
-# (.ci/run sets the local PostgreSQL).
+# On SQLite (the default database), then the tests that touch the database again on
+# DATABASE_URL's database when it is set (.ci/run sets the local PostgreSQL).
 test: $(STAMP) $(NODE_STAMP)
 	env -u DATABASE_URL $(PY) -m pytest $(PYTEST_ARGS)
 	@if [ -n "$$DATABASE_URL" ]; then \
-		echo "== again on $$DATABASE_URL"; \
-		$(PY) -m pytest $(PYTEST_ARGS); \
+		echo "== the tests that touch the database, again on $$DATABASE_URL"; \
+		$(PY) -m pytest --database-only $(PYTEST_ARGS); \
 	fi
+
+# The browser tests REPEAT times in a row (default 10), each run a fresh session; stops at the
+# first failure and says which run it was.
+REPEAT ?= 10
+test-browser-repeat: $(STAMP) $(NODE_STAMP)
+	@for i in $$(seq $(REPEAT)); do \
+		echo "== browser tests, run $$i of $(REPEAT)"; \
+		env -u DATABASE_URL $(PY) -m pytest -q -m browser $(PYTEST_ARGS) || { echo "run $$i failed"; exit 1; }; \
+	done
 
 test-quick: $(STAMP)
 	$(PY) -m pytest -m "not slow and not browser" $(PYTEST_ARGS)

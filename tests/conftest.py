@@ -23,3 +23,35 @@ def seed():
     except ImportError:
         pass
     return value
+
+
+# What a test needs to touch the database: pytest-django's fixtures (through any fixture that
+# depends on them, since ``fixturenames`` is the closure), its marker, or the subprocess tests'
+# ``database_url``. Every test that touches it must say so, or pytest-django refuses the query.
+DATABASE_FIXTURES = {
+    "db", "transactional_db", "django_db_reset_sequences", "django_db_serialized_rollback",
+    "live_server", "database_url",
+}  # fmt: skip
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--database-only",
+        action="store_true",
+        help="run only the tests that touch the database (make test's second pass, on "
+        "DATABASE_URL: the synthesis, renderer and pure-logic tests already ran on the first)",
+    )
+
+
+def touches_database(item) -> bool:
+    names = set(getattr(item, "fixturenames", ()))
+    return bool(names & DATABASE_FIXTURES) or item.get_closest_marker("django_db") is not None
+
+
+def pytest_collection_modifyitems(config, items):
+    if not config.getoption("--database-only"):
+        return
+    others = [item for item in items if not touches_database(item)]
+    if others:
+        config.hook.pytest_deselected(items=others)
+        items[:] = [item for item in items if touches_database(item)]

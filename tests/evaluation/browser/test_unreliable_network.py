@@ -84,34 +84,33 @@ def refusal_text(page) -> str:
 def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
     browser, live_server, long_survey
 ):
+    """Two participants, ten pages each, side by side (their reports' delays overlap); every
+    page is submitted and stored with the values last set on screen, none refused."""
     rng = random.Random(20)
-    expected, refusals = {}, []
-    networks = []
-    for person_index in range(2):
+    people = []
+    for index in range(2):
         context = browser.new_context(viewport={"width": 1280, "height": 900})
         context.set_default_timeout(30_000)
         page = context.new_page()
-        network = LossyNetwork(page, seed=person_index)
-        networks.append(network)
         open_survey(page, live_server, long_survey)
         consent_and_start_with_mouse(page)
+        network = LossyNetwork(page, seed=index)
         page.route(REPORTS, network)
-        person = Participant.objects.get(pk=Participant.objects.order_by("-pk").first().pk)
-        for position in range(1, 11):
+        person = Participant.objects.order_by("-pk").first()
+        people.append((page, network, person, {}))
+    for position in range(1, 11):
+        for page, _, _, expected in people:
             expect(page.locator("#progress")).to_have_text(f"Phrase {position} / 10")
+            assert not refusal_text(page), (position, refusal_text(page))
             watch_every_clip_with_mouse(page)
             rate_twice(page, rng)
-            on_screen = last_values_on_screen(page)
-            expected.update({(position, x): v for x, v in on_screen.items()})
-            submit_and_wait(page)
-            if text := refusal_text(page):
-                refusals.append((person_index, position, text))
-                break
-        context.close()
-        assert not refusals, refusals
-        assert stored_scores(person) == {k: v for k, v in expected.items()}
-        expected.clear()
-    assert sum(n.aborted for n in networks) > 0 and sum(n.delayed for n in networks) > 0
+            expected.update({(position, x): v for x, v in last_values_on_screen(page).items()})
+            page.get_by_role("button", name="Submit").click()  # goes on once the outbox is empty
+    for page, network, person, expected in people:
+        expect(page.get_by_role("heading", name="Thank you!")).to_be_visible()
+        assert stored_scores(person) == expected
+        assert network.aborted > 0 and network.delayed > 0
+        page.context.close()
 
 
 @pytest.mark.parametrize("rated_before", [True, False])
