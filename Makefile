@@ -11,6 +11,9 @@ NODE_STAMP := node_modules/.installed
 # Debian packages: Chromium for the browser tests, Mesa's EGL for offscreen rendering, eSpeak NG data.
 DEB_PACKAGES := chromium fonts-dejavu-core libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 PYTEST_ARGS ?=
+# make test's processes (pytest-xdist): one per core; each test goes to whichever is free.
+# TEST_PROCESSES="-n 0" runs the suite in one process.
+TEST_PROCESSES ?= -n auto --dist worksteal
 # make demo CORPUS=var/own/corpus MODELS=var/own/models DEMO_ARGS="--phrases 3 --min-s 2":
 # the survey on your own recordings (README: "The whole study on your own recordings").
 CORPUS ?=
@@ -52,10 +55,10 @@ demo: $(STAMP)
 # On SQLite (the default database), then the tests that touch the database again on
 # DATABASE_URL's database when it is set (.ci/run sets the local PostgreSQL).
 test: $(STAMP) $(NODE_STAMP)
-	env -u DATABASE_URL $(PY) -m pytest $(PYTEST_ARGS)
+	env -u DATABASE_URL $(PY) -m pytest $(TEST_PROCESSES) $(PYTEST_ARGS)
 	@if [ -n "$$DATABASE_URL" ]; then \
 		echo "== the tests that touch the database, again on $$DATABASE_URL"; \
-		$(PY) -m pytest --database-only $(PYTEST_ARGS); \
+		$(PY) -m pytest --database-only $(TEST_PROCESSES) $(PYTEST_ARGS); \
 	fi
 
 # The browser tests REPEAT times in a row (default 10), each run a fresh session; stops at the
@@ -68,7 +71,7 @@ test-browser-repeat: $(STAMP) $(NODE_STAMP)
 	done
 
 test-quick: $(STAMP)
-	$(PY) -m pytest -m "not slow and not browser" $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not slow and not browser" $(TEST_PROCESSES) $(PYTEST_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

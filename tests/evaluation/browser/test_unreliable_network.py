@@ -29,8 +29,8 @@ REPORTS = "**/clips/*/"
 
 @pytest.fixture
 def long_survey(transactional_db, clips, live_server):
-    """An open 10-phrase experiment."""
-    return build_experiment(clips, phrase_count=10, slug="lossy")
+    """An open 5-phrase experiment."""
+    return build_experiment(clips, phrase_count=5, slug="lossy")
 
 
 class LossyNetwork:
@@ -84,11 +84,11 @@ def refusal_text(page) -> str:
 def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
     browser, live_server, long_survey
 ):
-    """Two participants, ten pages each, side by side (their reports' delays overlap); every
+    """Four participants, five pages each, side by side (their reports' delays overlap); every
     page is submitted and stored with the values last set on screen, none refused."""
     rng = random.Random(20)
     people = []
-    for index in range(2):
+    for index in range(4):
         context = browser.new_context(viewport={"width": 1280, "height": 900})
         context.set_default_timeout(30_000)
         page = context.new_page()
@@ -98,9 +98,9 @@ def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
         page.route(REPORTS, network)
         person = Participant.objects.order_by("-pk").first()
         people.append((page, network, person, {}))
-    for position in range(1, 11):
+    for position in range(1, 6):
         for page, _, _, expected in people:
-            expect(page.locator("#progress")).to_have_text(f"Phrase {position} / 10")
+            expect(page.locator("#progress")).to_have_text(f"Phrase {position} / 5")
             assert not refusal_text(page), (position, refusal_text(page))
             watch_every_clip_with_mouse(page)
             rate_twice(page, rng)

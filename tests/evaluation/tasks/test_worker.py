@@ -83,10 +83,13 @@ def test_a_killed_worker_leaves_nothing_served_and_the_retried_task_completes(me
     served = {}  # the size of every published file, each time a row was seen
 
     def published():
+        # Done first, then the rows: the phrase may be published between two queries, and a
+        # check made the other way round could see no row yet and every job done.
+        done = all_done()
         for stimulus in Stimulus.objects.all():
             for field in (stimulus.mp4, stimulus.webm, stimulus.poster):
                 served.setdefault(field.name, set()).add(field.size)
-        return all_done()
+        return done
 
     worker = start_worker()
     try:
