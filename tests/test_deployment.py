@@ -24,6 +24,7 @@ def manage(*args: str, **env: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_check_deploy_passes_with_no_warning_in_production():
     result = manage(
         "check", "--deploy", "--fail-level", "WARNING",
@@ -34,6 +35,7 @@ def test_check_deploy_passes_with_no_warning_in_production():
     assert "no issues" in result.stdout
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_check_deploy_warns_of_sqlite_in_production():
     result = manage(
         "check", "--deploy", "--fail-level", "WARNING",
@@ -67,6 +69,7 @@ def test_every_page_carries_the_content_security_policy(client, db):
     assert "unsafe-inline" not in policy
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_check_deploy_passes_with_redis_tasks_and_s3_media():
     result = manage(
         "check", "--deploy", "--fail-level", "WARNING",
@@ -79,6 +82,7 @@ def test_check_deploy_passes_with_redis_tasks_and_s3_media():
     assert "no issues" in result.stdout
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_redis_task_queue_without_a_redis_address_is_an_error_that_says_what_to_set():
     result = manage(
         "check", "--deploy",

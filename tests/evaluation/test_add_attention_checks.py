@@ -17,6 +17,7 @@ def run(*args):
     return out.getvalue()
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_it_renders_one_check_per_score(experiment):
     output = run(experiment.slug, "--scores", "20", "80", "--render",
                  "--duration-s", "0.4", "--size-px", "64")  # fmt: skip

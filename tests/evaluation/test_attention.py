@@ -175,6 +175,7 @@ def answered(client, experiment, answers) -> list[Participant]:
 
 
 @pytest.mark.parametrize(("answer", "passed"), [(30, True), (10, True), (31, False), (9, False)])
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_an_answer_exactly_the_tolerance_away_passes(client, checked, answer, passed):
     checked.screen_attention = True
     checked.save()
@@ -186,6 +187,7 @@ def test_an_answer_exactly_the_tolerance_away_passes(client, checked, answer, pa
     assert people[0].code not in report.excluded
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_failures_are_excluded_only_with_the_switch_on(client, checked):
     people = answered(client, checked, [20, 50, 22])
     assert downloads.report(checked, figures=False).excluded == {}
@@ -206,6 +208,7 @@ def test_the_exports_say_passed_or_failed_with_the_answer(client, checked):
     assert by_participant[people[1].code]["excluded"] == "False"
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_report_page_lists_the_answers_and_the_switch(client, staff, checked):
     people = answered(client, checked, [25, 50])
     client.force_login(staff)

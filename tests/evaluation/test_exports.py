@@ -67,12 +67,14 @@ def assert_matches(rows: list[dict], report) -> None:
         assert pair.wilcoxon_p == pytest.approx(stats.wilcoxon(a, b).pvalue, abs=TOLERANCE)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_csv_alone_reproduces_the_reports_means_and_paired_t_tests(finished):
     rows = read_csv(downloads.export(finished, "csv").text)
     assert len(rows) == 6 * 3 * 4
     assert_matches(rows, downloads.report(finished, figures=False).before)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_csv_marks_the_screenings_exclusions_and_the_kept_rows_give_the_report_after(finished):
     finished.screen_study_threshold = 50
     finished.save()

@@ -138,6 +138,7 @@ def known(experiment, participant):
     }
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_hostile_requests_answer_below_500_and_store_nothing(known):
     before = counts()
 

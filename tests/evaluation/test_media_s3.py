@@ -174,6 +174,7 @@ def test_an_attention_check_goes_to_the_bucket_and_is_served(client, imported, b
     assert response.status_code == 206 and body(response) == clips["mp4"].read_bytes()[10:20]
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_replacing_an_experiment_deletes_its_old_objects(
     imported, bucket, tmp_path, clips, uneven, django_capture_on_commit_callbacks
 ):

@@ -20,6 +20,7 @@ def finished(client, experiment):
     return experiment
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_it_shows_the_tables_the_model_and_the_figures(client, staff, finished):
     client.force_login(staff)
     response = client.get(url(finished))
@@ -35,6 +36,7 @@ def test_it_shows_the_tables_the_model_and_the_figures(client, staff, finished):
     assert "SIMULATED" not in content
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_it_says_when_participants_are_simulated(client, staff, finished):
     call_command("simulate_participants", finished.slug, "--n", "3", stdout=io.StringIO())
     client.force_login(staff)
@@ -42,6 +44,7 @@ def test_it_says_when_participants_are_simulated(client, staff, finished):
     assert "3 of 8 participants are SIMULATED" in content
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_changing_the_screening_rule_changes_the_excluded_list(client, staff, finished):
     client.force_login(staff)
     post = {"study_threshold": "50", "attention_tolerance": "10"}
@@ -59,6 +62,7 @@ def test_changing_the_screening_rule_changes_the_excluded_list(client, staff, fi
     assert "Excluded participants (0)" in client.get(url(finished)).content.decode()
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_a_bad_threshold_is_refused_and_nothing_changes(client, staff, finished):
     client.force_login(staff)
     response = client.post(url(finished), {"study_threshold": "101", "attention_tolerance": "10"})
@@ -67,6 +71,7 @@ def test_a_bad_threshold_is_refused_and_nothing_changes(client, staff, finished)
     assert finished.screen_study_threshold is None
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_a_rule_without_its_condition_says_so(client, staff, finished):
     finished.screen_bs1534_anchor = True
     finished.save()
@@ -117,6 +122,7 @@ def test_a_bad_slug_gets_404(client, staff):
     assert client.get("/staff/experiments/no-such-thing/report/").status_code == 404
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_an_incomplete_design_gets_the_mixed_model_and_says_why(client, staff, experiment):
     experiment.phrases_per_participant = 2  # each participant sees 2 of the 3 phrases
     experiment.save()

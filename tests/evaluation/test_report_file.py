@@ -15,6 +15,7 @@ def finished(client, experiment):
     return experiment
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_it_downloads_the_report_with_its_plots_inline(client, staff, finished):
     client.force_login(staff)
     response = client.get(url(finished))

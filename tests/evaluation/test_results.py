@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from evaluation import results
 from evaluation.results import ScreeningSettings
 
@@ -28,12 +30,14 @@ DATA = {
 }
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_no_rules_exclude_no_one():
     report = results.build_report(rows(DATA), ScreeningSettings(), figures=False)
     assert report.excluded == {} and report.rules == [] and report.n_kept == 3
     assert [s["title"] for s in report.sections] == ["All participants (no one excluded)"]
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_each_rule_excludes_by_its_own_figures():
     settings = ScreeningSettings(study_threshold=40, bs1534_reference=True, bs1534_anchor=True)
     report = results.build_report(rows(DATA), settings, figures=False)
@@ -49,6 +53,7 @@ def test_each_rule_excludes_by_its_own_figures():
     assert "After screening 1 participants remain" in " ".join(report.notices)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_figures_are_inline_svg_with_what_they_are_computed_over():
     report = results.build_report(rows(DATA, simulated={"p1"}), ScreeningSettings())
     assert [f.title for f in report.figures] == [
@@ -59,6 +64,7 @@ def test_figures_are_inline_svg_with_what_they_are_computed_over():
     assert "1 of 3 participants are SIMULATED" in report.notices[0]
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_json_form_has_no_nan():
     one = {"p1": DATA["p1"]}
     data = results.to_dict(results.build_report(rows(one), ScreeningSettings(), figures=False))
@@ -93,6 +99,7 @@ def test_attention_answers_are_judged_one_by_one_with_the_tolerance_inclusive():
     assert outcome.failed == {"p2", "p3"}
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_attention_failures_are_excluded_only_when_switched_on():
     off = results.build_report(rows(DATA), ScreeningSettings(), False, ANSWERS)
     assert off.excluded == {} and off.attention["p2"].startswith("failed")

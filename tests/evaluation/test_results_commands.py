@@ -100,6 +100,7 @@ def test_export_ratings_refuses_an_unknown_experiment(db):
         run("export_ratings", "no-such")
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_report_prints_the_tables_and_the_screening(experiment):
     run("simulate_participants", experiment.slug, "--n", "8")
     experiment.screen_study_threshold = 40
@@ -112,6 +113,7 @@ def test_report_prints_the_tables_and_the_screening(experiment):
     assert text.count("excluded ") == 2
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_report_json_agrees_with_the_export(experiment):
     run("simulate_participants", experiment.slug, "--n", "5")
     data = json.loads(run("report", experiment.slug, "--json"))

@@ -155,6 +155,7 @@ def test_the_anchor_rule_needs_an_anchor():
 # --- post-screening -----------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_post_screening_reports_who_went_by_which_rule_and_the_report_before_and_after():
     ratings = simulate(seed=5, participants=10, phrases=4)
     low = ratings.participants[:2]

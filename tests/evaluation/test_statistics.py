@@ -171,6 +171,7 @@ def test_the_known_condition_effects_are_recovered():
 
 
 @pytest.mark.parametrize("design", ["complete", "incomplete"])
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_pairwise_tests_match_scipy_and_statsmodels(design, request):
     ratings = request.getfixturevalue(design)
     pairs = compare_pairs(ratings)

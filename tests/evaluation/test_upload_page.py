@@ -61,6 +61,7 @@ def test_the_wrong_method_gets_405_and_a_bad_id_404(admin_client, draft):
     assert admin_client.get("/admin/evaluation/experiment/999999/upload/").status_code == 404
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_a_good_zip_is_stored_and_shown_on_the_experiment_page(
     admin_client, tmp_path, files, draft
 ):

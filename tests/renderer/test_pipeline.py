@@ -83,6 +83,7 @@ def test_two_contexts_encode_exactly_the_frames_of_one(tmp_path):
     assert writer_threads() == []
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_an_error_in_the_second_context_stops_the_clip_and_leaves_nothing(tmp_path, monkeypatch):
     original = HeadRenderer.sibling
 

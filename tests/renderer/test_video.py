@@ -94,6 +94,7 @@ def test_probe_names_a_file_without_video(tmp_path):
         probe_video(bogus)
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_rest_posters_are_the_same_for_every_motion_and_first_frame_posters_are_not(tmp_path):
     from PIL import Image
 

@@ -27,6 +27,7 @@ def url(name, experiment, *args):
     return reverse(f"admin:evaluation_{name}", args=[experiment.pk, *args])
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_tasks_page_lists_jobs_and_links_from_the_experiment(admin_client, experiment):
     page = admin_client.get(url("experiment_tasks", experiment))
     assert page.status_code == 200 and b"No clip tasks yet" in page.content
