@@ -1,6 +1,7 @@
 """Fixtures of the load and fault tests: a small experiment of real rendered stimuli, the
 database the run goes to, and a throwaway PostgreSQL cluster of the test's own."""
 
+import fcntl
 import os
 import shutil
 import subprocess
@@ -18,8 +19,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.fixture(scope="session")
 def small_manifest():
-    """3 phrases x 4 conditions, rendered at 64 px (built once, kept under var/bench/)."""
-    return small_study(ROOT / paths.var_dir() / "bench" / "load-small")
+    """3 phrases x 4 conditions, rendered at 64 px (built once, kept under var/bench/). The
+    folder is shared by make test's processes (pytest-xdist): one builds it, the others wait."""
+    out = ROOT / paths.var_dir() / "bench" / "load-small"
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return small_study(out)
 
 
 @pytest.fixture
