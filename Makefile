@@ -67,7 +67,7 @@ REPEAT ?= 10
 test-browser-repeat: $(STAMP) $(NODE_STAMP)
 	@for i in $$(seq $(REPEAT)); do \
 		echo "== browser tests, run $$i of $(REPEAT)"; \
-		env -u DATABASE_URL $(PY) -m pytest -q -m browser $(PYTEST_ARGS) || { echo "run $$i failed"; exit 1; }; \
+		env -u DATABASE_URL $(PY) -m pytest -q -m browser $(TEST_PROCESSES) $(PYTEST_ARGS) || { echo "run $$i failed"; exit 1; }; \
 	done
 
 test-quick: $(STAMP)

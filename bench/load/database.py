@@ -1,5 +1,7 @@
 """The Django side of a load run, run as a subprocess in the scratch environment.
 
+    python -m bench.load.database prepare MANIFEST  # migrate, import and open, collect static;
+                                                    # then describe
     python -m bench.load.database describe        # the open experiment: code, clip lengths
     python -m bench.load.database verify LEDGER   # the database against what the clients saw
 
@@ -110,7 +112,16 @@ def verify(ledger: dict) -> dict:
 def main(argv: list[str]) -> int:
     os.environ.setdefault("DJANGO_SETTINGS_MODULE", "config.settings")
     django.setup()
-    if argv[:1] == ["describe"]:
+    if argv[:1] == ["prepare"] and len(argv) == 2:
+        # One process for the three commands: each manage.py start costs 1 to 3 s (Django, the
+        # app's imports), and every load test prepares a database of its own.
+        from django.core.management import call_command
+
+        call_command("migrate", interactive=False, verbosity=0)
+        call_command("import_experiment", argv[1], open=True, stdout=sys.stderr)
+        call_command("collectstatic", interactive=False, verbosity=0)
+        result = describe()
+    elif argv[:1] == ["describe"]:
         result = describe()
     elif argv[:1] == ["verify"] and len(argv) == 2:
         with open(argv[1]) as ledger:

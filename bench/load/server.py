@@ -132,10 +132,7 @@ class Server:
         """Create and migrate the database, import and open the experiment, collect the static
         files; returns :func:`bench.load.database.describe`'s answer (code, clip lengths)."""
         self.database.create()
-        self._run("manage.py", "migrate", "--no-input", "-v", "0")
-        self._run("manage.py", "import_experiment", str(manifest), "--open")
-        self._run("manage.py", "collectstatic", "--no-input", "-v", "0")
-        return json.loads(self._run("-m", "bench.load.database", "describe"))
+        return json.loads(self._run("-m", "bench.load.database", "prepare", str(manifest)))
 
     def verify(self, ledger: dict) -> dict:
         """:func:`bench.load.database.verify` of ``ledger`` against the scratch database."""
