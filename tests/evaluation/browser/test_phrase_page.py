@@ -67,7 +67,8 @@ def test_a_reload_keeps_the_played_clips_and_the_values_set(page, live_server, s
     )
 
 
-def test_starting_a_clip_pauses_the_one_playing(page, live_server, survey):
+def test_starting_a_clip_pauses_the_one_playing(page, live_server, survey, real_time):
+    # Real time: at the sped-up clock clip B would end before the test looks at it.
     open_survey(page, live_server, survey)
     consent_and_start_with_mouse(page)
     page.get_by_role("button", name="Play clip A").click()
@@ -163,7 +164,10 @@ LIVE_REGIONS = (
 )
 
 
-def test_one_live_region_speaks_and_a_slider_move_is_not_announced_twice(page, live_server, survey):
+def test_one_live_region_speaks_and_a_slider_move_is_not_announced_twice(
+    page, live_server, survey, real_time
+):
+    # Real time: at the sped-up clock "is playing" would give way to the end before it is read.
     open_survey(page, live_server, survey)
     consent_and_start_with_mouse(page)
     assert page.locator(LIVE_REGIONS).evaluate_all("els => els.map(e => e.id)") == ["announcer"]

@@ -72,7 +72,8 @@ def test_a_participant_does_the_whole_survey_with_the_keyboard_alone(page, live_
     assert stored_scores(Participant.objects.get()) == entered
 
 
-def test_sliders_stay_disabled_until_their_clip_has_ended(page, live_server, survey):
+def test_sliders_stay_disabled_until_their_clip_has_ended(page, live_server, survey, real_time):
+    # Real time: at the sped-up clock clip B could end before the test looks at it playing.
     open_survey(page, live_server, survey)
     consent_and_start_with_mouse(page)
     sliders = [page.get_by_label(f"Clip {letter} rating") for letter in LETTERS]
