@@ -1,6 +1,7 @@
 """What a participant does in the browser, step by step, with the mouse or with the keyboard."""
 
 from playwright.sync_api import Page, expect
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 LETTERS = ["A", "B", "C", "D"]
 
@@ -16,10 +17,26 @@ def consent_and_start_with_mouse(page: Page) -> None:
     expect(page.locator("#progress")).to_contain_text("Phrase 1 /")
 
 
+# What a clip's element says of itself, for a failure message.
+CLIP_STATE = """(letter) => { const v = document.getElementById('video-' + letter);
+  return {status: document.getElementById('status-' + letter).textContent, paused: v.paused,
+          ended: v.ended, currentTime: v.currentTime, readyState: v.readyState,
+          networkState: v.networkState, error: v.error && [v.error.code, v.error.message],
+          src: v.currentSrc}; }"""
+
+
+def clip_state(page: Page, letter: str) -> dict:
+    return page.evaluate(CLIP_STATE, letter)
+
+
 def wait_for_end(page: Page, letter: str) -> None:
     """Wait until clip ``letter`` has played to its end (its slider is enabled then); a selector
-    wait notices at once, where ``expect`` polls at growing intervals of up to a second."""
-    page.locator(f"#score-{letter}:enabled").wait_for()
+    wait notices at once, where ``expect`` polls at growing intervals of up to a second. A
+    timeout says what the clip's element was doing."""
+    try:
+        page.locator(f"#score-{letter}:enabled").wait_for()
+    except PlaywrightTimeoutError:
+        raise AssertionError(f"clip {letter} never ended: {clip_state(page, letter)}") from None
 
 
 def watch_clip_with_mouse(page: Page, letter: str) -> None:
