@@ -30,8 +30,12 @@ def browser():
 
 
 @pytest.fixture
-def page(browser):
-    """A fresh browser tab; the test fails if the page's content-security policy refused anything."""
+def page(browser, transactional_db):
+    """A fresh browser tab; the test fails if the page's content-security policy refused anything.
+
+    It asks for ``transactional_db`` so that it closes before the database is flushed: a tab
+    left open can still send a clip report (its outbox retries), and on PostgreSQL that report's
+    query and the flush's TRUNCATE deadlocked."""
     context = browser.new_context(viewport={"width": 1280, "height": 900})
     context.set_default_timeout(15_000)
     tab = context.new_page()
