@@ -130,7 +130,9 @@ def submit_page(request, code, position):
     page = PageView.record_submit(participant, position, clips, form.scores(), form.sequences())
     if refused := viewing.refusals(page, form.scores()):
         for refusal in refused:
-            log.info("page refused rule=%s request=%s", refusal.rule, request.request_id)
+            log.info(
+                "page refused rule=%s request=%s", refusal.rule, getattr(request, "request_id", "-")
+            )
         problems = [refusal.message for refusal in refused]
         return _phrase_page(request, participant, position, problems, status=400)
     try:
