@@ -113,6 +113,12 @@ def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
         page.context.close()
 
 
+def rate_a_to_c(page) -> dict[str, int]:
+    return {
+        x: rate_clip_with_mouse(page, x, f) for x, f in zip("ABC", (0.1, 0.5, 0.9), strict=True)
+    }
+
+
 @pytest.mark.parametrize("rated_before", [True, False])
 def test_an_offline_spell_at_a_clips_end_loses_nothing(page, live_server, survey, rated_before):
     """The connection drops as the last clip ends and comes back 3 s later; Submit, pressed while
@@ -123,20 +129,14 @@ def test_an_offline_spell_at_a_clips_end_loses_nothing(page, live_server, survey
         for letter in LETTERS[:3]:
             watch_clip_with_mouse(page, letter)
         if rated_before:
-            values = {
-                x: rate_clip_with_mouse(page, x, f)
-                for x, f in zip("ABC", (0.1, 0.5, 0.9), strict=False)
-            }
+            values = rate_a_to_c(page)
         wait_for_script(
             page, "() => [...document.querySelectorAll('video')].every(v => v.readyState >= 3)"
         )
         page.context.set_offline(True)
         watch_clip_with_mouse(page, "D")
         if not rated_before:
-            values = {
-                x: rate_clip_with_mouse(page, x, f)
-                for x, f in zip("ABC", (0.1, 0.5, 0.9), strict=False)
-            }
+            values = rate_a_to_c(page)
         values["D"] = rate_clip_with_mouse(page, "D", 0.3)
         page.get_by_role("button", name="Submit").click()
         expect(page.locator("#submit-hint")).to_contain_text("Your connection seems to be down")
