@@ -1,5 +1,7 @@
 """One phrase page in Chromium: what the server records of it, and what it shows back."""
 
+import re
+
 import pytest
 from playwright.sync_api import expect
 
@@ -139,8 +141,10 @@ def test_a_clip_played_fast_does_not_count(page, live_server, survey, real_time)
     watch_every_clip_with_mouse(page)
     rate_with_mouse(page, [0.2, 0.4, 0.6, 0.8])
     submit_and_wait(page)
+    # A quarter of the clip's length plus whatever the rate change was late by: 0.3 s or 0.4 s
+    # on a loaded machine. What matters is that it is well short of 1.0 s.
     expect(page.get_by_role("alert")).to_contain_text(
-        "Clip B: your browser measured its play as 0.3 s of a 1.0 s clip."
+        re.compile(r"Clip B: your browser measured its play as 0\.[2-6] s of a 1\.0 s clip\.")
     )
     expect(page.get_by_label("Clip B rating")).to_be_disabled()
     assert Response.objects.count() == 0
