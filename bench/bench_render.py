@@ -171,7 +171,7 @@ class ClipTimer:
 
 def batch_child(corpus_dir: Path, models_dir: Path, out: Path) -> None:
     """This tree's study: synthesis (as ``stimuli.study`` has it) feeding render_clips."""
-    from renderer.batch import ClipJob, render_clips
+    from renderer.batch import RenderJob, render_clips
     from stimuli.study import CONDITIONS, choose_phrases, condition_motions
     from synthesis.corpus.store import Corpus
     from synthesis.learning.synthesize import load_named
@@ -184,7 +184,7 @@ def batch_child(corpus_dir: Path, models_dir: Path, out: Path) -> None:
     def jobs():
         for index, utterance in enumerate(phrases):
             for name, motion in condition_motions(utterance, models, vectors, index).items():
-                yield ClipJob(
+                yield RenderJob(
                     motion, out / utterance.id, stem=name, audio=utterance.audio_path, poster="rest"
                 )
 

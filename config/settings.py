@@ -54,8 +54,8 @@ INSTALLED_APPS = [
 ]
 
 MIDDLEWARE = [
-    "evaluation.errors.RequestLogMiddleware",
-    "config.middleware.RejectNulBytesMiddleware",  # after the log, so a refusal is logged
+    "evaluation.lib.middleware.RequestLogMiddleware",
+    "evaluation.lib.middleware.RejectNulBytesMiddleware",  # after the log, so a refusal is logged
     "django.middleware.security.SecurityMiddleware",
     "csp.middleware.CSPMiddleware",
     "whitenoise.middleware.WhiteNoiseMiddleware",  # the survey's CSS and JS, from STATIC_ROOT
@@ -115,11 +115,16 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
     DATABASES["default"].setdefault("TEST", {"NAME": str(VAR_DIR / "test-db.sqlite3")})
     VAR_DIR.mkdir(parents=True, exist_ok=True)  # SQLite makes its file, not the folder
 
+# The survey's hottest lookups compiled to SQL once per process (evaluation.lib.compiled gives
+# the figures: a clip report's server CPU about halved). Off: the plain ORM queries, the way back
+# should a Django upgrade change the internals it rebuilds.
+COMPILED_QUERIES = env_bool("HEADMOTION_COMPILED_QUERIES", True)
+
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
 # Sessions in the database, as Django's default, but a database outage while saving one answers
-# 500 rather than 400 (evaluation/sessions.py says why).
-SESSION_ENGINE = "evaluation.sessions"
+# 500 rather than 400 (evaluation/lib/sessions.py says why).
+SESSION_ENGINE = "evaluation.lib.sessions"
 
 # Admin login throttled (django-axes): the sixth wrong password for one username from one address
 # locks that pair out for 15 minutes (a right password too) and answers 429; a success resets the
@@ -136,8 +141,8 @@ BEHIND_PROXY = env_bool("DJANGO_BEHIND_PROXY", False)
 if BEHIND_PROXY:  # the client's address from the proxy's header
     AXES_IPWARE_PROXY_COUNT = 1
     AXES_IPWARE_META_PRECEDENCE_ORDER = ["HTTP_X_FORWARDED_FOR", "REMOTE_ADDR"]
-    # The participants' rate limits too: the address the proxy appended (evaluation.ratelimits)
-    RATELIMIT_IP_META_KEY = "evaluation.ratelimits.address_behind_proxy"
+    # The participants' rate limits too: the address the proxy appended (evaluation.survey.ratelimits)
+    RATELIMIT_IP_META_KEY = "evaluation.survey.ratelimits.address_behind_proxy"
 
 AUTH_PASSWORD_VALIDATORS = [
     {"NAME": "django.contrib.auth.password_validation.MinimumLengthValidator"},
@@ -158,7 +163,7 @@ MEDIA_ROOT = Path(env_str("HEADMOTION_MEDIA_ROOT", str(VAR_DIR / "media")))
 # Media (clips, posters, attention checks, phrase audio) go through Django's storage API: a
 # folder (MEDIA_ROOT) by default, S3-compatible object storage with HEADMOTION_MEDIA_STORAGE=s3.
 # Either way the survey serves them itself, under their tokens, with byte ranges
-# (evaluation.views.stimulus_media): the bucket stays private and no browser sees its address.
+# (evaluation.survey.views.stimulus_media): the bucket stays private and no browser sees its address.
 MEDIA_STORAGE = env_choice("HEADMOTION_MEDIA_STORAGE", ("local", "s3"), "local")
 if MEDIA_STORAGE == "s3":
     _MEDIA_BACKEND = {
@@ -218,11 +223,11 @@ else:
             "OPTIONS": {"MAX_ENTRIES": 200_000},
         },
         # The rate limits' counts without Redis: one statement per count, atomic
-        # (evaluation.counters says why not the database cache above).
-        "rate_limits": {"BACKEND": "evaluation.counters.CounterCache"},
+        # (evaluation.lib.counters says why not the database cache above).
+        "rate_limits": {"BACKEND": "evaluation.lib.counters.CounterCache"},
     }
 
-# Participant rate limits (django-ratelimit; evaluation.ratelimits, README: Limits). Per
+# Participant rate limits (django-ratelimit; evaluation.survey.ratelimits, README: Limits). Per
 # participant: every request under /p/<code>/ and the media a browser session fetches. Per
 # address: the consent page, the one way in before a participant exists, generous for a lab or
 # a NAT that puts many participants behind one address. "off" switches a limit off.
@@ -230,7 +235,7 @@ PARTICIPANT_RATE_LIMIT = env_rate("HEADMOTION_PARTICIPANT_RATE_LIMIT", "600/m")
 ENTRY_RATE_LIMIT = env_rate("HEADMOTION_ENTRY_RATE_LIMIT", "300/m")
 RATELIMIT_USE_CACHE = "default" if REDIS_URL else "rate_limits"
 # django-ratelimit knows the django-redis package, not Django's own RedisCache (whose counts are
-# atomic: Redis INCR) nor evaluation.counters (atomic too: one UPDATE ... RETURNING), and flags
+# atomic: Redis INCR) nor evaluation.lib.counters (atomic too: one UPDATE ... RETURNING), and flags
 # both. config.checks has the project's own check of the rate limits' cache.
 SILENCED_SYSTEM_CHECKS = ["django_ratelimit.W001", "django_ratelimit.E003"]
 
@@ -243,22 +248,22 @@ SILENCED_SYSTEM_CHECKS = ["django_ratelimit.W001", "django_ratelimit.E003"]
 DATA_UPLOAD_MAX_MEMORY_SIZE = env_int("DJANGO_DATA_UPLOAD_MAX_BYTES", 256 * 1024, minimum=1024)
 DATA_UPLOAD_MAX_NUMBER_FIELDS = env_int("DJANGO_DATA_UPLOAD_MAX_FIELDS", 1000, minimum=30)
 FILE_UPLOAD_MAX_MEMORY_SIZE = env_int("DJANGO_FILE_UPLOAD_MAX_MEMORY_BYTES", 2_621_440, minimum=0)
-# The admin's clip uploads (evaluation.uploads): the most bytes one upload may hold (a ZIP's
+# The admin's clip uploads (evaluation.clips.uploads): the most bytes one upload may hold (a ZIP's
 # unpacked contents count too) and the most files a ZIP may hold; over either, it is refused.
 STIMULUS_UPLOAD_MAX_BYTES = env_int("HEADMOTION_UPLOAD_MAX_BYTES", 512 * 1024 * 1024, minimum=1)
 STIMULUS_UPLOAD_MAX_FILES = env_int("HEADMOTION_UPLOAD_MAX_FILES", 2000, minimum=1)
 # Reading stops once a request's files pass STIMULUS_UPLOAD_MAX_BYTES (no more reaches the disk).
 FILE_UPLOAD_HANDLERS = [
-    "evaluation.uploads.UploadLimitHandler",
+    "evaluation.clips.uploads.UploadLimitHandler",
     "django.core.files.uploadhandler.MemoryFileUploadHandler",
     "django.core.files.uploadhandler.TemporaryFileUploadHandler",
 ]
 
 LOGIN_URL = "admin:login"
-CSRF_FAILURE_VIEW = "evaluation.errors.csrf_failure"
+CSRF_FAILURE_VIEW = "evaluation.lib.errors.csrf_failure"
 
 # One line on standard error for every 4xx/5xx answer, with the request's id and the route
-# pattern, never the path (evaluation.errors). Django's request and security loggers name the
+# pattern, never the path (evaluation.lib.errors). Django's request and security loggers name the
 # path, which holds participant codes, so they are replaced by that line.
 LOGGING = {
     "version": 1,

@@ -6,8 +6,8 @@ urlpatterns = [
     path("", include("evaluation.urls")),
 ]
 
-# Error pages that never read the request body (see evaluation.errors).
-handler400 = "evaluation.errors.bad_request"
-handler403 = "evaluation.errors.permission_denied"
-handler404 = "evaluation.errors.page_not_found"
-handler500 = "evaluation.errors.server_error"
+# Error pages that never read the request body (see evaluation.lib.errors).
+handler400 = "evaluation.lib.errors.bad_request"
+handler403 = "evaluation.lib.errors.permission_denied"
+handler404 = "evaluation.lib.errors.page_not_found"
+handler500 = "evaluation.lib.errors.server_error"

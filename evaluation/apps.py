@@ -7,4 +7,4 @@ class EvaluationConfig(AppConfig):
     default_auto_field = "django.db.models.BigAutoField"
 
     def ready(self):
-        from evaluation import errors  # noqa: F401  (connects the unhandled-exception log)
+        from evaluation.lib import middleware  # noqa: F401  (connects the unhandled-exception log)

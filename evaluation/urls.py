@@ -1,21 +1,22 @@
 from django.urls import path
 
-from evaluation import staff_views, views
+from evaluation.results import views as results
+from evaluation.survey import views as survey
 
 app_name = "evaluation"
 urlpatterns = [
-    path("", views.home, name="home"),
-    path("s/<str:code>/", views.entry, name="entry"),
-    path("p/<str:code>/", views.participant_home, name="participant"),
-    path("p/<str:code>/start/", views.start, name="start"),
-    path("p/<str:code>/page/<int:position>/", views.submit_page, name="submit_page"),
+    path("", survey.home, name="home"),
+    path("s/<str:code>/", survey.entry, name="entry"),
+    path("p/<str:code>/", survey.participant_home, name="participant"),
+    path("p/<str:code>/start/", survey.start, name="start"),
+    path("p/<str:code>/page/<int:position>/", survey.submit_page, name="submit_page"),
     path(
         "p/<str:code>/page/<int:position>/clips/<str:letter>/",
-        views.clip_event,
+        survey.clip_event,
         name="clip_event",
     ),
-    path("m/<str:token>.<str:kind>", views.stimulus_media, name="media"),
-    path("staff/experiments/<slug:slug>/report/", staff_views.report, name="report"),
-    path("staff/experiments/<slug:slug>/report.html", staff_views.report_file, name="report_file"),
-    path("staff/experiments/<slug:slug>/ratings.<str:fmt>", staff_views.export, name="export"),
+    path("m/<str:token>.<str:kind>", survey.stimulus_media, name="media"),
+    path("staff/experiments/<slug:slug>/report/", results.report, name="report"),
+    path("staff/experiments/<slug:slug>/report.html", results.report_file, name="report_file"),
+    path("staff/experiments/<slug:slug>/ratings.<str:fmt>", results.export, name="export"),
 ]

@@ -1,5 +1,5 @@
-"""Many clips across the cores: :func:`render_clips` renders a list of :class:`ClipJob` in a pool
-of worker processes, each with its own OpenGL context, and reports every job's outcome.
+"""Many clips across the cores: :func:`render_clips` renders a list of :class:`RenderJob` in a
+pool of worker processes, each with its own OpenGL context, and reports every job's outcome.
 
 Why processes and how many: one clip keeps about one core and a half busy (the render loop
 in Python, llvmpipe's rasteriser threads, and one ffmpeg per format with its own threads), so
@@ -28,7 +28,7 @@ from renderer.video import FORMATS
 
 
 @dataclass(frozen=True)
-class ClipJob:
+class RenderJob:
     """One clip for :func:`render_clips`: the arguments of :func:`renderer.clip.render_clip`."""
 
     motion: object  # a synthesis.motion.maths.Motion, or the path of a motion file
@@ -44,7 +44,7 @@ class ClipJob:
 class ClipResult:
     """What became of one job: the clip, or the error that stopped it."""
 
-    job: ClipJob
+    job: RenderJob
     clip: RenderedClip | None  # None when the job failed
     error: str | None  # "ExceptionType: message" when the job failed, else None
     seconds: float  # wall time of the job in its worker (0 when its worker died first)
@@ -64,7 +64,7 @@ def _init_worker(llvmpipe_threads: int) -> None:
     os.environ["LP_NUM_THREADS"] = str(llvmpipe_threads)
 
 
-def _run(job: ClipJob) -> tuple[RenderedClip | None, str | None, float]:
+def _run(job: RenderJob) -> tuple[RenderedClip | None, str | None, float]:
     """Render one job in a worker; never raises, so one bad job cannot stop the batch."""
     start = time.perf_counter()
     try:
@@ -90,7 +90,7 @@ def _run(job: ClipJob) -> tuple[RenderedClip | None, str | None, float]:
 
 
 def render_clips(
-    jobs: Iterable[ClipJob],
+    jobs: Iterable[RenderJob],
     *,
     workers: int | None = None,
     llvmpipe_threads: int | None = None,
@@ -119,7 +119,7 @@ def render_clips(
         indexed = ((i, jobs[i]) for i in by_length)
     else:
         indexed = enumerate(jobs)
-    started: dict[int, ClipJob] = {}
+    started: dict[int, RenderJob] = {}
     results: dict[int, ClipResult] = {}
     pool = ProcessPoolExecutor(
         workers,

@@ -5,7 +5,7 @@
 3. the database (var/db.sqlite3), an admin account and the study's experiment
    (``stimuli.study.definition``: its conditions, their models, 9 test phrases);
 4. the study's stimuli, 9 phrases x 4 conditions, made by the app's own background tasks
-   (``evaluation.tasks``): enqueued, then run by two worker processes (``manage.py db_worker
+   (``evaluation.clips.tasks``): enqueued, then run by two worker processes (``manage.py db_worker
    --batch``, one per core), as a researcher's clips are; with DEMO_SIMULATED=N, N SIMULATED
    participants (``manage.py simulate_participants``) so that the report has data;
 5. the background workers (django-tasks' db_worker, one per core) and the web server (gunicorn).
@@ -230,11 +230,11 @@ def worker_env() -> dict[str, str]:
 
 def make_stimuli(definition, code: str | None) -> None:
     """Create the experiment from the study's definition and run its clip tasks to the end."""
-    from evaluation import clip_jobs, tasks
+    from evaluation.clips import study, tasks
     from evaluation.models import ClipJob
 
     started = time.monotonic()
-    jobs = clip_jobs.create_from_definition(definition, code=code)
+    jobs = study.create_from_definition(definition, code=code)
     for job in jobs:
         tasks.enqueue(job)
     say(

@@ -23,7 +23,7 @@ stores it. File paths are relative to the manifest's folder or absolute::
 
 No database here: ``read_manifest`` checks structure, names, roles, scales and that every file
 exists, and ``write_manifest`` refuses to write what it would refuse; the importer
-(``evaluation.importing``) probes the clips and stores the experiment.
+(``evaluation.clips.importing``) probes the clips and stores the experiment.
 """
 
 import json

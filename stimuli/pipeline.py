@@ -1,6 +1,6 @@
 """One clip from plain data: text -> speech and word timings -> motion -> rendered clip.
 
-The library half of the stimuli the survey app makes as background tasks (``evaluation.tasks``)
+The library half of the stimuli the survey app makes as background tasks (``evaluation.clips.tasks``)
 and of ``make demo``; no Django here. A :class:`ClipSpec` says everything one clip needs, as
 paths and JSON values, so that any worker on any machine can make it:
 

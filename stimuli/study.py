@@ -13,7 +13,7 @@ from (corpus and checkpoint fingerprints, phrase keys); when it matches, nothing
 
 :func:`definition` gives the same experiment as plain data (conditions, roles, the model of each,
 phrases with their audio, timings and recorded motion) for the survey app, which makes the clips
-as background tasks (``evaluation.clip_jobs``); ``make demo`` goes that way.
+as background tasks (``evaluation.clips.study``); ``make demo`` goes that way.
 """
 
 import dataclasses
@@ -181,7 +181,7 @@ def build(
     The clips are rendered by :func:`renderer.batch.render_clips`, ``workers`` at a time, longest
     first, each worker with its share of llvmpipe's threads (one each on two cores).
     """
-    from renderer.batch import ClipJob, render_clips
+    from renderer.batch import RenderJob, render_clips
     from renderer.render import RenderSettings
     from synthesis.corpus.store import Corpus
     from synthesis.learning.synthesize import checkpoint_for, load_named
@@ -229,7 +229,9 @@ def build(
             save_motion(motion_path, motion)
             # The same rest-pose poster for every clip: a first frame would show each pose.
             jobs.append(
-                ClipJob(motion, folder, name, utterance.audio_path, settings=render, poster="rest")
+                RenderJob(
+                    motion, folder, name, utterance.audio_path, settings=render, poster="rest"
+                )
             )
             # Relative to the manifest's folder, as the manifest keeps them.
             stimuli.append(

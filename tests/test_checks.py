@@ -14,7 +14,7 @@ SQLITE = {"default": {"ENGINE": "django.db.backends.sqlite3", "NAME": "x"}}
 RQ = {"default": {"BACKEND": "django_tasks_rq.RQBackend"}}
 LOCMEM = {"default": {"BACKEND": "django.core.cache.backends.locmem.LocMemCache"}}
 DB_CACHE = {"default": {"BACKEND": "django.core.cache.backends.db.DatabaseCache", "LOCATION": "t"}}
-COUNTER_CACHE = {"rate_limits": {"BACKEND": "evaluation.counters.CounterCache"}}
+COUNTER_CACHE = {"rate_limits": {"BACKEND": "evaluation.lib.counters.CounterCache"}}
 ON_DEFAULT = {"RATELIMIT_USE_CACHE": "default"}
 REDIS_CACHE = {
     "default": {"BACKEND": "django.core.cache.backends.redis.RedisCache", "LOCATION": "redis://x"}

@@ -97,7 +97,7 @@ def test_a_database_restart_under_load_costs_retries_not_data(small_manifest, th
     print("client errors (retried):", dict(outcome.run.errors))
     assert seen["errors_while_down"] > 0  # the clients saw the database go
     # The outage answers 500 (retried), never 400 as if the browser had erred (it did, through
-    # Django's session store, before evaluation/sessions.py). A page refused by the viewing rule
+    # Django's session store, before evaluation/lib/sessions.py). A page refused by the viewing rule
     # (400) after a retried play report is the server deciding, and allowed.
     blamed = [what for what in outcome.run.errors if BLAMED_ON_THE_BROWSER.search(what)]
     assert blamed == []

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from renderer.batch import ClipJob, render_clips
+from renderer.batch import RenderJob, render_clips
 from renderer.render import RenderSettings
 from renderer.video import probe_video
 from synthesis.motion.files import save_motion
@@ -25,10 +25,10 @@ def test_every_job_is_rendered_and_a_failing_job_is_reported_without_losing_the_
     motion_file = tmp_path / "from_file.npz"
     save_motion(motion_file, yaw(12, -20))
     jobs = [
-        ClipJob(yaw(10, 20), tmp_path / "a", stem="left", settings=SMALL),
-        ClipJob(yaw(20, 10), tmp_path / "a", stem="bad", audio=not_audio, settings=SMALL),
-        ClipJob(motion_file, tmp_path / "b", stem="from_file", settings=SMALL, poster="rest"),
-        ClipJob(yaw(30, 5), tmp_path / "b", stem="long", formats=("mp4",), settings=SMALL),
+        RenderJob(yaw(10, 20), tmp_path / "a", stem="left", settings=SMALL),
+        RenderJob(yaw(20, 10), tmp_path / "a", stem="bad", audio=not_audio, settings=SMALL),
+        RenderJob(motion_file, tmp_path / "b", stem="from_file", settings=SMALL, poster="rest"),
+        RenderJob(yaw(30, 5), tmp_path / "b", stem="long", formats=("mp4",), settings=SMALL),
     ]
     seen = []
     results = render_clips(jobs, workers=2, progress=lambda d, t, r: seen.append((d, t)))
@@ -54,7 +54,9 @@ def test_every_job_is_rendered_and_a_failing_job_is_reported_without_losing_the_
 def test_jobs_from_a_generator_start_as_they_come(tmp_path):
     def jobs():
         for i in range(3):
-            yield ClipJob(yaw(5 + i, 10), tmp_path, stem=f"c{i}", formats=("mp4",), settings=SMALL)
+            yield RenderJob(
+                yaw(5 + i, 10), tmp_path, stem=f"c{i}", formats=("mp4",), settings=SMALL
+            )
 
     results = render_clips(jobs(), workers=2, llvmpipe_threads=1)
     assert [r.clip.n_frames for r in results] == [5, 6, 7]

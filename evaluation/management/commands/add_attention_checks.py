@@ -10,10 +10,9 @@ import tempfile
 from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
-from django.http import Http404
 
-from evaluation.access import experiment_for_slug
-from evaluation.attention_checks import add_check
+from evaluation.clips.attention_checks import add_check
+from evaluation.models import Experiment
 
 
 class Command(BaseCommand):
@@ -39,10 +38,9 @@ class Command(BaseCommand):
         )
 
     def handle(self, *args, slug, scores, render, folder, duration_s, size_px, **options):
-        try:
-            experiment = experiment_for_slug(slug)
-        except Http404:
-            raise CommandError(f"no experiment with the slug {slug!r}") from None
+        experiment = Experiment.objects.filter(slug=slug).first()
+        if experiment is None:
+            raise CommandError(f"no experiment with the slug {slug!r}")
         if bad := [s for s in scores if not 0 <= s <= 100]:
             raise CommandError(f"scores must be in 0..100, got {bad}")
         if experiment.slider_start in scores:

@@ -4,8 +4,8 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evaluation import downloads
 from evaluation.models import Experiment
+from evaluation.results import downloads
 
 
 class Command(BaseCommand):

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evaluation.importing import ImportRefused, import_experiment
+from evaluation.clips.importing import ImportRefused, import_experiment
 from stimuli.manifest import ManifestError, read_manifest
 
 

@@ -4,8 +4,9 @@ import json
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evaluation import downloads, results
+from evaluation.analysis import report as results
 from evaluation.models import Experiment
+from evaluation.results import downloads
 
 
 class Command(BaseCommand):

@@ -2,7 +2,7 @@
 
 Adds completed SIMULATED participants (``Participant.simulated``) with pages, plays, sliders,
 responses and ratings, so that the report can be seen at once on the demo. See
-evaluation.simulation for how scores are drawn.
+evaluation.analysis.simulation for how scores are drawn.
 """
 
 from datetime import timedelta
@@ -14,6 +14,7 @@ from django.db import transaction
 from django.utils import timezone
 
 from evaluation import ordering
+from evaluation.analysis.simulation import condition_means, simulate_pages
 from evaluation.models import (
     ClipEvent,
     Condition,
@@ -24,7 +25,6 @@ from evaluation.models import (
     Response,
     SliderValue,
 )
-from evaluation.simulation import condition_means, simulate_pages
 
 PLAY_SLACK_S = 0.3  # each simulated play lasts its clip and this much more
 

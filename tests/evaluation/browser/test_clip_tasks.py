@@ -8,7 +8,7 @@ from django.urls import reverse
 
 from evaluation.models import Stimulus
 from tests.evaluation.browser.survey_steps import wait_for_end
-from tests.evaluation.tasks.helpers import experiment_with_models, start_worker, stop
+from tests.evaluation.clips.tasks.helpers import experiment_with_models, start_worker, stop
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

@@ -1,0 +1,311 @@
+"""The researcher's view of the survey at /admin/: experiments, stimuli, participants, ratings.
+
+An experiment's page shows whether it is ready to open (``evaluation.clips.readiness``) and its clips;
+clips come in through its upload page (``evaluation.admin.uploads``), never through the stimulus
+forms, so that every stored clip is checked and padded like the others.
+"""
+
+from django import forms
+from django.contrib import admin, messages
+from django.db import models
+from django.db.models import Count
+from django.urls import path, reverse
+from django.utils.html import format_html, format_html_join
+
+from evaluation.admin import uploads
+from evaluation.admin.clip_pages import ClipTasksAdmin
+from evaluation.clips import readiness
+from evaluation.models import (
+    AttentionAnswer,
+    AttentionCheck,
+    ClipEvent,
+    Condition,
+    Experiment,
+    PageView,
+    Participant,
+    Phrase,
+    Rating,
+    Response,
+    SliderValue,
+    Stimulus,
+)
+
+
+class ConditionInline(admin.TabularInline):
+    model = Condition
+    extra = 0
+
+
+class AttentionCheckInline(admin.TabularInline):
+    """Added by ``manage.py add_attention_checks``; shown here, not edited."""
+
+    model = AttentionCheck
+    extra = 0
+    fields = ["instructed_score", "token", "duration_s", "frame_count"]
+    readonly_fields = fields
+    can_delete = False
+
+
+class ExperimentForm(forms.ModelForm):
+    """The admin's experiment form (ModelAdmin gives it its model and fields)."""
+
+    def clean(self):
+        """An experiment opens only when it is ready (as it will be stored: this form's scale and
+        screening rules, the stored conditions and clips). One already open may be edited."""
+        data = super().clean()
+        opening = self.instance.status != Experiment.Status.OPEN  # the stored status, until saved
+        if data.get("status") == Experiment.Status.OPEN and opening:
+            candidate = Experiment(pk=self.instance.pk, **{
+                name: data[name] for name in (
+                    "scale", "screen_study_threshold", "screen_bs1534_reference",
+                    "screen_bs1534_anchor",
+                ) if name in data
+            })  # fmt: skip
+            problems = readiness.check(candidate)
+            if problems:
+                self.add_error("status", ["It cannot open yet:", *problems])
+        return data
+
+
+@admin.register(Experiment)
+class ExperimentAdmin(ClipTasksAdmin, admin.ModelAdmin):
+    form = ExperimentForm
+    # Django 6's default for a return link typed without a scheme; silences its warning now.
+    formfield_overrides = {models.URLField: {"assume_scheme": "https"}}
+    list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
+    list_filter = ["status", "scale"]
+    search_fields = ["title", "slug"]
+    readonly_fields = ["code", "created_at", "ready", "clips", "results"]
+    inlines = [ConditionInline, AttentionCheckInline]
+    actions = ["open_experiments", "close_experiments"]
+
+    def get_urls(self):
+        upload = self.admin_site.admin_view(
+            lambda request, pk: uploads.upload_view(request, pk, model_admin=self)
+        )
+        return [
+            path("<int:pk>/upload/", upload, name="evaluation_experiment_upload"),
+            *super().get_urls(),
+        ]
+
+    def get_queryset(self, request):
+        return (
+            super()
+            .get_queryset(request)
+            .annotate(
+                n_phrases=Count("phrases", distinct=True),
+                n_participants=Count("participants", distinct=True),
+            )
+        )
+
+    @admin.display(description="phrases", ordering="n_phrases")
+    def phrase_count(self, obj):
+        return obj.n_phrases
+
+    @admin.display(description="participants", ordering="n_participants")
+    def participant_count(self, obj):
+        return obj.n_participants
+
+    @admin.display(description="participant link")
+    def link(self, obj):
+        return obj.get_absolute_url()
+
+    @admin.display(description="results")
+    def results(self, obj):
+        if obj.pk is None:
+            return "-"
+        return format_html(
+            '<a href="{}">Report</a> · <a href="{}">report file</a> · <a href="{}">ratings CSV</a>'
+            ' · <a href="{}">JSON</a> · <a href="{}">webMUSHRA mushra.csv</a>',
+            reverse("evaluation:report", args=[obj.slug]),
+            reverse("evaluation:report_file", args=[obj.slug]),
+            reverse("evaluation:export", args=[obj.slug, "csv"]),
+            reverse("evaluation:export", args=[obj.slug, "json"]),
+            reverse("evaluation:export", args=[obj.slug, "mushra"]),
+        )
+
+    @admin.display(description="ready to open")
+    def ready(self, obj):
+        problems = readiness.check(obj)
+        if not problems:
+            return "Ready: every phrase has a clip for every condition."
+        items = format_html_join("", "<li>{}</li>", ((p,) for p in problems))
+        return format_html('Not ready:<ul class="ready-problems">{}</ul>', items)
+
+    @admin.display(description="clips")
+    def clips(self, obj):
+        if obj.pk is None:
+            return "-"
+        names = list(obj.conditions.values_list("name", flat=True))
+        cells = {
+            (s.phrase_id, s.condition.name): s
+            for s in Stimulus.objects.filter(phrase__experiment=obj).select_related("condition")
+        }
+        rows = []
+        for phrase in obj.phrases.all():
+            row = format_html_join(
+                "", "<td>{}</td>", ((_clip_cell(cells.get((phrase.pk, n))),) for n in names)
+            )
+            rows.append(format_html('<tr><th scope="row">{}</th>{}</tr>', phrase.key, row))
+        if not rows:
+            return format_html(
+                'None yet: <a href="{}">upload clips</a>.',
+                reverse("admin:evaluation_experiment_upload", args=[obj.pk]),
+            )
+        head = format_html_join("", '<th scope="col">{}</th>', ((n,) for n in names))
+        return format_html(
+            '<table class="experiment-clips"><thead><tr><th scope="col">phrase</th>{}</tr></thead>'
+            "<tbody>{}</tbody></table>",
+            head,
+            format_html_join("", "{}", ((r,) for r in rows)),
+        )
+
+    @admin.action(description="Open the selected experiments to participants")
+    def open_experiments(self, request, queryset):
+        """Open the experiments that are ready; say for each of the others what is missing."""
+        ready = []
+        for experiment in queryset:
+            problems = readiness.check(experiment)
+            if problems:
+                self.message_user(
+                    request,
+                    f"{experiment.title} was not opened: {' '.join(problems)}",
+                    messages.ERROR,
+                )
+            else:
+                ready.append(experiment.pk)
+        if ready:
+            Experiment.objects.filter(pk__in=ready).update(status=Experiment.Status.OPEN)
+            self.message_user(request, f"Opened {len(ready)} experiment(s).", messages.SUCCESS)
+
+    @admin.action(description="Close the selected experiments")
+    def close_experiments(self, request, queryset):
+        queryset.update(status=Experiment.Status.CLOSED)
+
+
+@admin.register(Condition)
+class ConditionAdmin(admin.ModelAdmin):
+    list_display = ["name", "role", "experiment"]
+    list_filter = ["role", "experiment"]
+
+
+def _clip_cell(stimulus):
+    if stimulus is None:
+        return "missing"
+    kinds = ", ".join(
+        k
+        for k, f in (("MP4", stimulus.mp4), ("WebM", stimulus.webm), ("poster", stimulus.poster))
+        if f
+    )
+    return f"{stimulus.frame_count} frames ({stimulus.duration_s:.2f} s): {kinds}"
+
+
+# Clips are added and replaced on the experiment's upload page only: there they are checked and
+# padded to their phrase's file sizes. Here they are shown, not edited.
+STIMULUS_FIELDS = ["condition", "token", "mp4", "webm", "poster", "duration_s", "frame_count"]
+
+
+class StimulusInline(admin.TabularInline):
+    model = Stimulus
+    extra = 0
+    fields = STIMULUS_FIELDS
+    readonly_fields = STIMULUS_FIELDS
+
+    def has_add_permission(self, request, obj=None):
+        return False
+
+
+@admin.register(Phrase)
+class PhraseAdmin(admin.ModelAdmin):
+    list_display = ["key", "text", "experiment"]
+    list_filter = ["experiment"]
+    search_fields = ["key", "text"]
+    inlines = [StimulusInline]
+
+
+@admin.register(Stimulus)
+class StimulusAdmin(admin.ModelAdmin):
+    list_display = ["phrase", "condition", "token", "duration_s", "frame_count"]
+    list_filter = ["condition__experiment", "condition__name"]
+    search_fields = ["token", "phrase__key"]
+    fields = ["phrase", *STIMULUS_FIELDS]
+    readonly_fields = fields
+
+    def has_add_permission(self, request):
+        return False
+
+
+@admin.register(Participant)
+class ParticipantAdmin(admin.ModelAdmin):
+    list_display = [
+        "code",
+        "experiment",
+        "pages_done",
+        "completed_at",
+        "prolific_pid",
+        "consented_at",
+        "simulated",
+    ]
+    list_filter = ["experiment", "simulated", ("completed_at", admin.EmptyFieldListFilter)]
+    search_fields = ["code", "prolific_pid", "completion_code"]
+    readonly_fields = [
+        "code", "order_seed", "phrase_order", "attention_pages", "consented_at", "user_agent",
+        "simulated",
+    ]  # fmt: skip
+
+
+class RatingInline(admin.TabularInline):
+    model = Rating
+    extra = 0
+    readonly_fields = ["stimulus", "score", "play_count", "seconds_played"]
+    can_delete = False
+
+
+class AttentionAnswerInline(admin.TabularInline):
+    model = AttentionAnswer
+    extra = 0
+    readonly_fields = ["attention_check", "score", "play_count", "seconds_played"]
+    can_delete = False
+
+
+@admin.register(Response)
+class ResponseAdmin(admin.ModelAdmin):
+    list_display = ["participant", "phrase", "position", "submitted_at", "time_on_page_s"]
+    list_filter = ["participant__experiment"]
+    inlines = [RatingInline, AttentionAnswerInline]
+
+
+@admin.register(Rating)
+class RatingAdmin(admin.ModelAdmin):
+    list_display = ["response", "stimulus", "condition", "score", "play_count", "seconds_played"]
+    list_filter = ["stimulus__condition__experiment", "stimulus__condition__name"]
+
+    @admin.display(description="condition", ordering="stimulus__condition__name")
+    def condition(self, obj):
+        return obj.stimulus.condition.name
+
+
+class ClipEventInline(admin.TabularInline):
+    model = ClipEvent
+    extra = 0
+    readonly_fields = [
+        "stimulus", "attention_check", "seq", "play", "kind", "at", "client_ms", "covered_s",
+    ]  # fmt: skip
+    can_delete = False
+
+
+class SliderValueInline(admin.TabularInline):
+    model = SliderValue
+    extra = 0
+    readonly_fields = ["stimulus", "attention_check", "seq", "value", "set_at"]
+    can_delete = False
+
+
+@admin.register(PageView)
+class PageViewAdmin(admin.ModelAdmin):
+    """The server's record of each page shown: the evidence its ratings were accepted on."""
+
+    list_display = ["participant", "position", "first_shown_at"]
+    list_filter = ["participant__experiment"]
+    readonly_fields = ["participant", "position", "first_shown_at"]
+    inlines = [ClipEventInline, SliderValueInline]

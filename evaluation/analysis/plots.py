@@ -1,0 +1,119 @@
+"""Figures of a survey's results as SVG text: Matplotlib on the Agg canvas, no pyplot, no Django.
+
+Each function takes a ``caption`` saying what the figure is computed over (participants, ratings,
+after which exclusions; :func:`evaluation.analysis.statistics.sample_caption` writes one) and prints it
+under the figure, so that a figure never travels without it. Text stays text in the SVG
+(``svg.fonttype = "none"``) and the file carries no date, so the same data give the same bytes.
+
+Results in this project on the demo data come from simulated or procedural data, never from human
+ratings: say so in the caption when that applies.
+"""
+
+import io
+from collections.abc import Sequence
+
+import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from evaluation.analysis.statistics import Ratings, mean_ci, participant_means
+
+SVG_STYLE = {"svg.fonttype": "none", "svg.hashsalt": "evaluation.analysis.plots"}
+MEAN_MARKER = {"marker": "s", "markerfacecolor": "tab:red", "markeredgecolor": "tab:red"}
+
+
+def _figure(width_in: float = 7.0, height_in: float = 4.5) -> Figure:
+    figure = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def _svg(figure: Figure, caption: str) -> str:
+    figure.text(
+        0.5, 0.01, caption, ha="center", va="bottom", fontsize=8, wrap=True, parse_math=False
+    )
+    figure.tight_layout(rect=(0, 0.07, 1, 1))
+    buffer = io.StringIO()
+    with matplotlib.rc_context(SVG_STYLE):
+        figure.savefig(buffer, format="svg", metadata={"Date": None})
+    return buffer.getvalue()
+
+
+def condition_box_plot(ratings: Ratings, caption: str, over: str = "ratings") -> str:
+    """A box per condition, the study's Fig. 5.2 style: red median line, red square at the mean.
+
+    ``over="ratings"`` draws every rating, ``"participant_means"`` each participant's condition
+    mean. Whiskers reach the furthest point within 1.5 IQR of the quartiles and crosses mark the
+    points beyond (the study's caption says "1.5 standard deviations"; a box plot's rule is 1.5
+    IQR, which is what Matplotlib draws).
+    """
+    if over == "ratings":
+        data = [ratings.scores_of(c) for c in ratings.conditions]
+    elif over == "participant_means":
+        means = participant_means(ratings)
+        data = [np.array(list(means[c].values())) for c in ratings.conditions]
+    else:
+        raise ValueError(f"over must be 'ratings' or 'participant_means', got {over!r}")
+    figure = _figure()
+    axes = figure.add_subplot()
+    axes.boxplot(
+        data,
+        tick_labels=[str(c) for c in ratings.conditions],
+        whis=1.5,
+        showmeans=True,
+        meanprops=MEAN_MARKER,
+        medianprops={"color": "tab:red"},
+        flierprops={"marker": "+"},
+    )
+    axes.set_ylim(-2, 102)
+    axes.set_ylabel("score (0-100)")
+    label = "ratings" if over == "ratings" else "per-participant condition means"
+    axes.set_title(f"Scores per condition ({label})")
+    return _svg(figure, caption)
+
+
+def phrase_means_plot(ratings: Ratings, caption: str, confidence: float = 0.95) -> str:
+    """Each phrase's mean score per condition with its t-based confidence interval.
+
+    The mean and interval of a phrase and condition are over its ratings (one per participant who
+    saw the phrase); a cell with one rating has no interval.
+    """
+    phrases, conditions = ratings.phrases, ratings.conditions
+    figure = _figure(max(7.0, 0.8 * len(phrases) + 2), 4.5)
+    axes = figure.add_subplot()
+    width = 0.8 / max(len(conditions), 1)
+    for k, condition in enumerate(conditions):
+        centres, lows, highs = [], [], []
+        for phrase in phrases:
+            scores = ratings.score[(ratings.phrase == phrase) & (ratings.condition == condition)]
+            mean = scores.mean() if len(scores) else np.nan
+            low, high = mean_ci(scores, confidence)
+            centres.append(mean)
+            lows.append(mean - low if np.isfinite(low) else 0.0)
+            highs.append(high - mean if np.isfinite(high) else 0.0)
+        x = np.arange(len(phrases)) + (k - (len(conditions) - 1) / 2) * width
+        axes.errorbar(x, centres, yerr=[lows, highs], fmt="o", capsize=3, label=str(condition))
+    axes.set_xticks(np.arange(len(phrases)), [str(p) for p in phrases], rotation=45, ha="right")
+    axes.set_ylim(-2, 102)
+    axes.set_ylabel("mean score (0-100)")
+    axes.set_title(f"Mean score per phrase with {confidence:.0%} CI (over the phrase's ratings)")
+    axes.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1))
+    return _svg(figure, caption)
+
+
+def time_on_page_plot(seconds: Sequence[float], caption: str, bins: int = 20) -> str:
+    """A histogram of time on page in seconds (one value per submitted page), median marked."""
+    values = np.asarray(seconds, dtype=float)
+    values = values[np.isfinite(values)]
+    figure = _figure()
+    axes = figure.add_subplot()
+    if len(values):
+        axes.hist(values, bins=bins, color="tab:blue")
+        median = float(np.median(values))
+        axes.axvline(median, color="tab:red", label=f"median {median:.1f} s")
+        axes.legend(fontsize=8)
+    axes.set_xlabel("time on page (s)")
+    axes.set_ylabel("pages")
+    axes.set_title(f"Time on page ({len(values)} pages)")
+    return _svg(figure, caption)

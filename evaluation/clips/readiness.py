@@ -1,0 +1,138 @@
+"""Whether an experiment is ready to open, and if not, what is missing.
+
+:func:`problems` is the rule, a plain function over plain facts (:class:`ExperimentFacts`), tested
+without a database; :func:`check` gathers the facts of a stored experiment and applies it. The
+admin shows the result on the experiment's page and refuses to open an experiment that has any.
+"""
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+# A page labels its clips A to Z: the conditions, and one attention check on some pages.
+MAX_CLIPS_PER_PAGE = 26
+# The clips of a phrase may differ by this many frames (the importer's rule, evaluation.clips.importing).
+FRAME_TOLERANCE = 1
+
+
+@dataclass(frozen=True)
+class ClipFacts:
+    """What the rule needs to know of one stored clip."""
+
+    frame_count: int  # of its MP4
+    has_webm: bool
+    has_poster: bool
+
+
+@dataclass(frozen=True)
+class ExperimentFacts:
+    scale: str  # a key of stimuli.scales.SCALES
+    conditions: list[tuple[str, str]]  # (name, role) in the experiment's order
+    # {phrase key: {condition name: its clip}}; a condition without a clip is absent.
+    phrases: Mapping[str, Mapping[str, ClipFacts]] = field(default_factory=dict)
+    reference_rule_on: bool = False  # a screening rule that reads the reference is switched on
+    anchor_rule_on: bool = False  # BS.1534-3's anchor rule is switched on
+    attention_checks: int = 0
+
+
+def problems(facts: ExperimentFacts) -> list[str]:
+    """Every reason the experiment cannot be opened, one sentence each; [] when it is ready."""
+    found = _condition_problems(facts)
+    if not facts.phrases:
+        found.append("It has no phrases: add clips on the upload page.")
+    names = [name for name, _ in facts.conditions]
+    for key, clips in facts.phrases.items():
+        found += _phrase_problems(key, clips, names)
+    return found
+
+
+def _condition_problems(facts: ExperimentFacts) -> list[str]:
+    if not facts.conditions:
+        return ["It has no conditions: add at least one (name and role) below."]
+    found = []
+    count = {role: sum(r == role for _, r in facts.conditions) for role in ("reference", "anchor")}
+    if count["reference"] > 1:
+        found.append(
+            f"{count['reference']} conditions have the role reference; "
+            "the report and the screening rules need exactly one."
+        )
+    needs_reference = []
+    if facts.scale == "bs1534":
+        needs_reference.append("the BS.1534 scale")
+    if facts.reference_rule_on:
+        needs_reference.append("the screening rule that reads the reference")
+    if needs_reference and count["reference"] == 0:
+        found.append(
+            f"No condition has the role reference, which {' and '.join(needs_reference)} needs."
+        )
+    if facts.anchor_rule_on and count["anchor"] != 1:
+        found.append(
+            f"{count['anchor']} conditions have the role anchor; "
+            "BS.1534-3's anchor rule needs exactly one."
+        )
+    clips_per_page = len(facts.conditions) + (1 if facts.attention_checks else 0)
+    if clips_per_page > MAX_CLIPS_PER_PAGE:
+        found.append(
+            f"A page would show {clips_per_page} clips (conditions and an attention check); "
+            f"the letters A-Z allow {MAX_CLIPS_PER_PAGE}."
+        )
+    return found
+
+
+def _phrase_problems(key: str, clips: Mapping[str, ClipFacts], names: list[str]) -> list[str]:
+    found = []
+    missing = [name for name in names if name not in clips]
+    if missing:
+        found.append(f"Phrase {key!r} has no clip for {_listing(missing)}.")
+    if not clips:
+        return found
+    frames = {name: clip.frame_count for name, clip in clips.items()}
+    if max(frames.values()) - min(frames.values()) > FRAME_TOLERANCE:
+        listing = ", ".join(f"{name} {n}" for name, n in frames.items())
+        found.append(
+            f"The clips of phrase {key!r} differ in length by more than {FRAME_TOLERANCE} frame "
+            f"({listing} frames)."
+        )
+    # A WebM or poster for some clips of a page and not others would set those clips apart.
+    for kind, label in (("has_webm", "a WebM"), ("has_poster", "a poster")):
+        with_it = [name for name, clip in clips.items() if getattr(clip, kind)]
+        if with_it and len(with_it) != len(clips):
+            without = [name for name in clips if name not in with_it]
+            found.append(
+                f"In phrase {key!r} {_listing(with_it)} have {label}, {_listing(without)} not."
+            )
+    return found
+
+
+def _listing(names: list[str]) -> str:
+    quoted = [repr(name) for name in names]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " and " + quoted[-1]
+
+
+def facts_of(experiment) -> ExperimentFacts:
+    """The facts of a stored ``experiment`` (an unsaved one has no conditions or phrases)."""
+    from evaluation.models import Stimulus  # the rule above needs no Django
+
+    conditions, phrases = [], {}
+    if experiment.pk is not None:
+        conditions = list(experiment.conditions.values_list("name", "role"))
+        phrases = {key: {} for key in experiment.phrases.values_list("key", flat=True)}
+        stimuli = Stimulus.objects.filter(phrase__experiment=experiment).values_list(
+            "phrase__key", "condition__name", "frame_count", "webm", "poster"
+        )
+        for key, name, frame_count, webm, poster in stimuli:
+            phrases[key][name] = ClipFacts(frame_count, bool(webm), bool(poster))
+    return ExperimentFacts(
+        scale=experiment.scale,
+        conditions=conditions,
+        phrases=phrases,
+        reference_rule_on=(
+            experiment.screen_study_threshold is not None or experiment.screen_bs1534_reference
+        ),
+        anchor_rule_on=experiment.screen_bs1534_anchor,
+        attention_checks=experiment.attention_checks.count() if experiment.pk else 0,
+    )
+
+
+def check(experiment) -> list[str]:
+    """:func:`problems` of a stored experiment."""
+    return problems(facts_of(experiment))

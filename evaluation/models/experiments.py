@@ -1,0 +1,407 @@
+"""An experiment and what it shows: its conditions, phrases, stimuli and attention checks.
+
+Anything a participant's browser sees is addressed by a random ``code`` or ``token``, never by a
+primary key or a condition name (see docs/architecture.md, Contracts: stimulus files).
+"""
+
+from datetime import UTC
+
+from django.apps import apps
+from django.db import models
+from django.db.models import Q
+from django.urls import reverse
+from django.utils import timezone
+
+from evaluation import ordering
+from stimuli.scales import SCALES, ScoreBand, bands_for
+
+
+class Experiment(models.Model):
+    class Status(models.TextChoices):
+        DRAFT = "draft", "Draft"
+        OPEN = "open", "Open"
+        CLOSED = "closed", "Closed"
+
+    class Scale(models.TextChoices):
+        STUDY = "study", "The study's four bands (bad, poor, good, excellent)"
+        BS1534 = "bs1534", "ITU-R BS.1534's five bands"
+
+    slug = models.SlugField(max_length=80, unique=True)
+    code = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    title = models.CharField(max_length=200)
+    instructions = models.TextField(blank=True)
+    scale = models.CharField(max_length=16, choices=Scale.choices, default=Scale.STUDY)
+    slider_start = models.PositiveSmallIntegerField(default=50)
+    phrases_per_participant = models.PositiveSmallIntegerField(default=9)
+    # A return link for crowdsourced runs; "{code}" is replaced by the completion code.
+    completion_url = models.URLField(max_length=500, blank=True)
+    status = models.CharField(max_length=8, choices=Status.choices, default=Status.DRAFT)
+    created_at = models.DateTimeField(default=timezone.now)
+    # Post-screening (evaluation.analysis.screening), applied by the report and marked in the exports.
+    # The study's rule: exclude a participant whose mean reference score is below this; null: off.
+    screen_study_threshold = models.FloatField(
+        "study rule: exclude below this mean reference score",
+        null=True,
+        blank=True,
+        help_text="Leave empty to switch the study's rule off.",
+    )
+    screen_bs1534_reference = models.BooleanField(
+        "BS.1534-3 reference rule", default=False,
+        help_text="Exclude who scores the reference below 90 on more than 15 % of the phrases.",
+    )  # fmt: skip
+    screen_bs1534_anchor = models.BooleanField(
+        "BS.1534-3 anchor rule", default=False,
+        help_text="Exclude who scores the anchor above 90 on more than 15 % of the phrases.",
+    )  # fmt: skip
+    # How far (in score points) an answer to an attention check may be from the instructed value.
+    attention_tolerance = models.PositiveSmallIntegerField(default=10)
+    screen_attention = models.BooleanField(
+        "exclude attention failures", default=False,
+        help_text="Exclude who answers an attention check more than the tolerance off.",
+    )  # fmt: skip
+
+    class Meta:
+        ordering = ["-created_at"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(slider_start__gte=0, slider_start__lte=100),
+                name="experiment_slider_start_0_100",
+            ),
+            models.CheckConstraint(
+                condition=Q(phrases_per_participant__gte=1), name="experiment_phrases_at_least_1"
+            ),
+            models.CheckConstraint(
+                condition=Q(status__in=["draft", "open", "closed"]), name="experiment_status_valid"
+            ),
+            models.CheckConstraint(
+                condition=Q(scale__in=list(SCALES)), name="experiment_scale_valid"
+            ),
+            models.CheckConstraint(
+                condition=Q(attention_tolerance__lte=100), name="experiment_attention_tolerance_100"
+            ),
+        ]
+
+    def __str__(self):
+        return self.title
+
+    def get_absolute_url(self):
+        return reverse("evaluation:entry", args=[self.code])
+
+    @property
+    def bands(self) -> tuple[ScoreBand, ...]:
+        return bands_for(self.scale)
+
+    @property
+    def is_open(self) -> bool:
+        return self.status == self.Status.OPEN
+
+    def admits(self, user) -> bool:
+        """Whether ``user`` may take part now: anyone while open, staff also in draft (piloting)."""
+        return self.is_open or (self.status == self.Status.DRAFT and user.is_staff)
+
+    def pages_per_participant(self) -> int:
+        return min(self.phrases_per_participant, self.phrases.count())
+
+    def completion_link(self, completion_code: str) -> str:
+        return self.completion_url.replace("{code}", completion_code) if self.completion_url else ""
+
+    def has_responses(self) -> bool:
+        return (
+            apps.get_model("evaluation", "Response")
+            .objects.filter(participant__experiment=self)
+            .exists()
+        )
+
+    def media_names(self) -> list[str]:
+        """Storage names of every file this experiment's phrases, stimuli and checks own."""
+        names = [p.audio.name for p in self.phrases.all() if p.audio]
+        for stimulus in Stimulus.objects.filter(phrase__experiment=self):
+            names += [f.name for f in (stimulus.mp4, stimulus.webm, stimulus.poster) if f]
+        for check in self.attention_checks.all():
+            names += [f.name for f in (check.mp4, check.webm, check.poster) if f]
+        for clip in AttentionClip.objects.filter(attention_check__experiment=self):
+            names += [f.name for f in (clip.mp4, clip.webm, clip.poster) if f]
+        return names
+
+    def screening_settings(self):
+        """The screening rules set on this experiment, as evaluation.analysis.report reads them."""
+        from evaluation.analysis.report import (
+            ScreeningSettings,  # SciPy and Matplotlib: only when used
+        )
+
+        return ScreeningSettings(
+            study_threshold=self.screen_study_threshold,
+            bs1534_reference=self.screen_bs1534_reference,
+            bs1534_anchor=self.screen_bs1534_anchor,
+            attention_tolerance=self.attention_tolerance,
+            exclude_attention_failures=self.screen_attention,
+        )
+
+    def attention_rows(self, include_simulated: bool = True) -> list[dict]:
+        """Every stored answer to an attention check: participant code, page position, the
+        instructed score and the answer, ordered like :meth:`rating_rows`."""
+        answers = apps.get_model("evaluation", "AttentionAnswer").objects.filter(
+            response__participant__experiment=self
+        )
+        if not include_simulated:
+            answers = answers.filter(response__participant__simulated=False)
+        answers = answers.select_related("response__participant", "attention_check").order_by(
+            "response__participant__consented_at", "response__participant_id", "response__position"
+        )
+        return [
+            {
+                "participant": answer.response.participant.code,
+                "position": answer.response.position,
+                "instructed": answer.attention_check.instructed_score,
+                "score": answer.score,
+            }
+            for answer in answers
+        ]
+
+    def rating_rows(self, include_simulated: bool = True) -> list[dict]:
+        """Every rating of this experiment as a plain dict (the input of evaluation.analysis.report and
+        evaluation.analysis.exports), ordered by participant, page position and condition.
+
+        The letter is the one the participant saw, recomputed from their clip order as
+        :meth:`Participant.clips_at` draws it; times are ISO 8601 in UTC.
+        """
+        ratings = apps.get_model("evaluation", "Rating").objects.filter(
+            response__participant__experiment=self
+        )
+        if not include_simulated:
+            ratings = ratings.filter(response__participant__simulated=False)
+        ratings = ratings.select_related(
+            "response__participant", "response__phrase", "stimulus__condition"
+        ).order_by(
+            "response__participant__consented_at",
+            "response__participant_id",
+            "response__position",
+            "stimulus__condition_id",
+        )
+        # Each phrase's stimulus ids in condition order, as clips_at lists them.
+        by_phrase: dict[int, list[int]] = {}
+        for phrase_id, stimulus_id in (
+            Stimulus.objects.filter(phrase__experiment=self)
+            .order_by("phrase_id", "condition_id")
+            .values_list("phrase_id", "pk")
+        ):
+            by_phrase.setdefault(phrase_id, []).append(stimulus_id)
+        check_ids = {str(pk) for pk in self.attention_checks.values_list("pk", flat=True)}
+        rows = []
+        for rating in ratings:
+            response, condition = rating.response, rating.stimulus.condition
+            participant = response.participant
+            stimuli = by_phrase[response.phrase_id]
+            # An attention check on the page is one more clip, after the stimuli (as clips_at).
+            check_id = participant.attention_pages.get(str(response.position))
+            n_clips = len(stimuli) + (str(check_id) in check_ids)
+            order = ordering.clip_order(participant.order_seed, response.position, n_clips)
+            letter = ordering.letters(n_clips)[order.index(stimuli.index(rating.stimulus_id))]
+            rows.append(
+                {
+                    "experiment": self.slug,
+                    "participant": participant.code,
+                    "simulated": participant.simulated,
+                    "prolific_pid": participant.prolific_pid,
+                    "study_id": participant.study_id,
+                    "session_id": participant.session_id,
+                    "phrase": response.phrase.key,
+                    "condition": condition.name,
+                    "role": condition.role,
+                    "letter": letter,
+                    "position": response.position,
+                    "score": rating.score,
+                    "play_count": rating.play_count,
+                    "seconds_played": rating.seconds_played,
+                    "time_on_page_s": response.time_on_page_s,
+                    "submitted_at": response.submitted_at.astimezone(UTC).isoformat(),
+                }
+            )
+        return rows
+
+    def to_dict(self) -> dict:
+        return {
+            "slug": self.slug,
+            "title": self.title,
+            "status": self.status,
+            "scale": self.scale,
+            "slider_start": self.slider_start,
+            "phrases_per_participant": self.phrases_per_participant,
+            "conditions": [c.to_dict() for c in self.conditions.all()],
+            "phrases": self.phrases.count(),
+            "participants": self.participants.count(),
+            "completed": self.participants.filter(completed_at__isnull=False).count(),
+        }
+
+
+class Condition(models.Model):
+    class Role(models.TextChoices):
+        REFERENCE = "reference", "Reference (ground truth)"
+        SYSTEM = "system", "System under test"
+        ANCHOR = "anchor", "Anchor"
+
+    experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="conditions")
+    name = models.CharField(max_length=64)
+    role = models.CharField(max_length=16, choices=Role.choices)
+
+    class Meta:
+        ordering = ["experiment", "pk"]
+        constraints = [
+            models.UniqueConstraint(fields=["experiment", "name"], name="condition_name_unique"),
+            models.CheckConstraint(
+                condition=Q(role__in=["reference", "system", "anchor"]), name="condition_role_valid"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.name} ({self.role})"
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "role": self.role}
+
+
+class Phrase(models.Model):
+    experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="phrases")
+    key = models.CharField(max_length=100)
+    text = models.TextField()
+    # [[word, start_s, end_s], ...] in seconds, in order, non-overlapping.
+    timings = models.JSONField(default=list)
+    audio = models.FileField(upload_to="audio/", blank=True)
+
+    class Meta:
+        ordering = ["experiment", "key"]
+        constraints = [
+            models.UniqueConstraint(fields=["experiment", "key"], name="phrase_key_unique"),
+        ]
+
+    def __str__(self):
+        return self.key
+
+
+class Stimulus(models.Model):
+    phrase = models.ForeignKey(Phrase, on_delete=models.CASCADE, related_name="stimuli")
+    condition = models.ForeignKey(Condition, on_delete=models.CASCADE, related_name="stimuli")
+    # The only name of this clip a browser sees (URLs, file names, form fields).
+    token = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    mp4 = models.FileField(upload_to="stimuli/")
+    webm = models.FileField(upload_to="stimuli/", blank=True)
+    poster = models.FileField(upload_to="stimuli/", blank=True)
+    duration_s = models.FloatField()
+    frame_count = models.PositiveIntegerField()
+
+    class Meta:
+        verbose_name_plural = "stimuli"
+        ordering = ["phrase", "condition"]
+        constraints = [
+            models.UniqueConstraint(fields=["phrase", "condition"], name="stimulus_unique"),
+            models.CheckConstraint(
+                condition=Q(duration_s__gt=0), name="stimulus_duration_positive"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.phrase.key} / {self.condition.name}"
+
+    def media_file(self, kind: str):
+        """The stored file for ``kind`` (``mp4``, ``webm`` or ``png`` for the poster), or None."""
+        field = {"mp4": self.mp4, "webm": self.webm, "png": self.poster}.get(kind)
+        return field if field else None
+
+    @property
+    def record_key(self) -> tuple:
+        """How :meth:`PageView.record` finds this clip's events (``(stimulus, check)`` ids)."""
+        return (self.pk, None)
+
+    def event_fields(self) -> dict:
+        """The foreign key naming this clip on a ClipEvent or SliderValue."""
+        return {"stimulus": self}
+
+
+class AttentionCheck(models.Model):
+    """A clip that shows its instruction ("Set this slider to 20"), added to one page of each
+    participant (:func:`evaluation.ordering.attention_pages`). To a browser it is one more clip:
+    its token and files look like a stimulus's; its answer is never a rating of a condition."""
+
+    experiment = models.ForeignKey(
+        Experiment, on_delete=models.CASCADE, related_name="attention_checks"
+    )
+    instructed_score = models.PositiveSmallIntegerField()
+    # The only name of this clip a browser sees, drawn like a stimulus's token.
+    token = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    mp4 = models.FileField(upload_to="stimuli/")
+    webm = models.FileField(upload_to="stimuli/", blank=True)
+    poster = models.FileField(upload_to="stimuli/", blank=True)
+    duration_s = models.FloatField()
+    frame_count = models.PositiveIntegerField()
+
+    class Meta:
+        ordering = ["experiment", "pk"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(instructed_score__lte=100), name="attention_check_score_0_100"
+            ),
+            models.CheckConstraint(
+                condition=Q(duration_s__gt=0), name="attention_check_duration_positive"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.experiment.slug}: set the slider to {self.instructed_score}"
+
+    media_file = Stimulus.media_file
+
+    @property
+    def record_key(self) -> tuple:
+        return (None, self.pk)
+
+    def event_fields(self) -> dict:
+        return {"attention_check": self}
+
+
+class AttentionClip(models.Model):
+    """An attention check as one phrase's page shows it: the check's clip padded to the byte size
+    of that phrase's clips (:mod:`evaluation.clips.store`), so that its ``Content-Length`` does not
+    set it apart from the page's stimuli. Its own token, like every clip a browser fetches; what a
+    participant does with it is recorded against the check."""
+
+    attention_check = models.ForeignKey(
+        AttentionCheck, on_delete=models.CASCADE, related_name="clips"
+    )
+    phrase = models.ForeignKey(Phrase, on_delete=models.CASCADE, related_name="attention_clips")
+    token = models.CharField(max_length=32, unique=True, default=ordering.new_token)
+    mp4 = models.FileField(upload_to="stimuli/")
+    webm = models.FileField(upload_to="stimuli/", blank=True)
+    poster = models.FileField(upload_to="stimuli/", blank=True)
+
+    class Meta:
+        ordering = ["attention_check", "phrase"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["attention_check", "phrase"], name="attention_clip_unique"
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.attention_check} / {self.phrase.key}"
+
+    media_file = Stimulus.media_file
+
+    # What the survey reads of a clip on a page: the check's.
+    @property
+    def instructed_score(self) -> int:
+        return self.attention_check.instructed_score
+
+    @property
+    def duration_s(self) -> float:
+        return self.attention_check.duration_s
+
+    @property
+    def frame_count(self) -> int:
+        return self.attention_check.frame_count
+
+    @property
+    def record_key(self) -> tuple:
+        return (None, self.attention_check_id)
+
+    def event_fields(self) -> dict:
+        return {"attention_check_id": self.attention_check_id}

@@ -1,0 +1,75 @@
+"""The researcher's results pages: the report of an experiment, its download and the exports.
+
+Staff only (``staff_member_required`` sends anyone else to the admin's login). Linked from the
+experiment's admin change page.
+"""
+
+from csp.constants import UNSAFE_INLINE
+from csp.decorators import csp_update
+
+from django.contrib import messages
+from django.contrib.admin.views.decorators import staff_member_required
+from django.http import Http404, HttpResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.template.loader import render_to_string
+from django.views.decorators.http import require_http_methods, require_safe
+
+from evaluation.models import Experiment
+from evaluation.results import downloads
+from evaluation.results.forms import ScreeningForm
+
+
+@staff_member_required
+@require_http_methods(["GET", "POST"])
+# matplotlib's SVG plots, inline on the page, style their shapes with style attributes.
+@csp_update({"style-src": [UNSAFE_INLINE]})
+def report(request, slug):
+    """The report page; posting the screening form changes the experiment's rules."""
+    experiment = get_object_or_404(Experiment, slug=slug)
+    form = ScreeningForm(request.POST or None, initial=ScreeningForm.initial_for(experiment))
+    if request.method == "POST" and form.is_valid():
+        experiment.screen_study_threshold = form.cleaned_data["study_threshold"]
+        experiment.screen_bs1534_reference = form.cleaned_data["bs1534_reference"]
+        experiment.screen_bs1534_anchor = form.cleaned_data["bs1534_anchor"]
+        experiment.attention_tolerance = form.cleaned_data["attention_tolerance"]
+        experiment.screen_attention = form.cleaned_data["attention"]
+        experiment.save()
+        messages.success(request, "Screening rules saved; the report below uses them.")
+        return redirect("evaluation:report", slug=experiment.slug)
+    context = {
+        "experiment": experiment,
+        "results": downloads.report(experiment),
+        "form": form,
+        "title": f"Results: {experiment.title}",
+    }
+    status = 400 if form.is_bound else 200
+    return render(request, "evaluation/staff/report.html", context, status=status)
+
+
+@staff_member_required
+@require_safe
+def report_file(request, slug):
+    """The same report as one self-contained HTML file (plots inline), as a download."""
+    experiment = get_object_or_404(Experiment, slug=slug)
+    html = render_to_string(
+        "evaluation/staff/report_file.html",
+        {"experiment": experiment, "results": downloads.report(experiment)},
+    )
+    response = HttpResponse(html, content_type="text/html; charset=utf-8")
+    response["Content-Disposition"] = f'attachment; filename="{experiment.slug}-report.html"'
+    return response
+
+
+@staff_member_required
+@require_safe
+def export(request, slug, fmt):
+    """Every rating as ``csv``, ``json`` or ``mushra``; ``?simulated=1`` adds simulated ones."""
+    experiment = get_object_or_404(Experiment, slug=slug)
+    if fmt not in downloads.FORMATS:
+        raise Http404("No such export format.")
+    download = downloads.export(
+        experiment, fmt, include_simulated=bool(request.GET.get("simulated"))
+    )
+    response = HttpResponse(download.text, content_type=download.content_type)
+    response["Content-Disposition"] = f'attachment; filename="{download.filename}"'
+    return response

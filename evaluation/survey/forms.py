@@ -1,0 +1,97 @@
+"""Forms of the participant's pages. Field names use the page's clip letters, never ids."""
+
+from django import forms
+
+# Plays of one clip on one page a report may number; far more than anyone replays a clip.
+MAX_PLAYS = 1000
+
+
+class ConsentForm(forms.Form):
+    consent = forms.BooleanField(
+        label="I have read the information above and agree to take part.",
+        error_messages={"required": "Please tick the box to agree before you start."},
+    )
+
+
+# Reports one page may number: far more than any participant sends (a report per play start,
+# end and slider pause).
+MAX_SEQ = 1_000_000
+
+
+class PageRatingForm(forms.Form):
+    """The scores of one phrase page: ``score_X`` for clip letter X, and ``seq_X``, the page's
+    sequence number of the slider report that set it (0 or absent: the page sent none).
+
+    Whether each clip was played to its end, and each slider set, is not this form's to say:
+    the browser's word could be anything. The server's own record of the page decides
+    (:mod:`evaluation.viewing`); the score and its sequence number join that record like a
+    slider report, so a report lost or overtaken on the way never decides which value counts.
+    """
+
+    def __init__(self, *args, letters: list[str], **kwargs):
+        super().__init__(*args, **kwargs)
+        self.letters = letters
+        for letter in letters:
+            self.fields[f"score_{letter}"] = forms.IntegerField(min_value=0, max_value=100)
+            self.fields[f"seq_{letter}"] = forms.IntegerField(
+                min_value=0, max_value=MAX_SEQ, required=False
+            )
+
+    def scores(self) -> dict[str, int]:
+        """``{letter: score}``; call after ``is_valid()``."""
+        return {x: self.cleaned_data[f"score_{x}"] for x in self.letters}
+
+    def sequences(self) -> dict[str, int]:
+        """``{letter: seq}`` of each score (0 where the page sent none); after ``is_valid()``."""
+        return {x: self.cleaned_data[f"seq_{x}"] or 0 for x in self.letters}
+
+    def messages(self) -> list[str]:
+        """Every error as one sentence that names the clip it is about."""
+        result = list(self.non_field_errors())
+        for field, errors in self.errors.items():
+            if field != "__all__":
+                kind, letter = field.split("_", 1)
+                what = "rating" if kind == "score" else "rating's report number"
+                result += [f"Clip {letter} {what}: {error}" for error in errors]
+        return result
+
+
+class ClipEventForm(forms.Form):
+    """One report of the phrase page's script about one clip: a play's ``start`` (from the
+    beginning) or ``end``, with the play's number, or the ``slider`` value the participant set.
+
+    Every report carries ``seq``, the page's number for it (the browser's order of events). A
+    play's start and end carry ``client_ms``, the browser's monotonic clock at the event; an end
+    carries ``covered_s``, the seconds of the clip its played ranges cover."""
+
+    EVENTS = [("start", "play started"), ("end", "play ended"), ("slider", "slider set")]
+
+    event = forms.ChoiceField(choices=EVENTS)
+    seq = forms.IntegerField(min_value=1, max_value=MAX_SEQ)
+    play = forms.IntegerField(min_value=1, max_value=MAX_PLAYS, required=False)
+    value = forms.IntegerField(min_value=0, max_value=100, required=False)
+    # Milliseconds since the epoch, as performance.timeOrigin + performance.now() gives them;
+    # FloatField refuses inf and nan.
+    client_ms = forms.FloatField(min_value=0, max_value=1e15, required=False)
+    covered_s = forms.FloatField(min_value=0, max_value=24 * 3600, required=False)
+
+    def clean(self):
+        cleaned = super().clean()
+        event = cleaned.get("event")
+        if event in ("start", "end") and cleaned.get("play") is None:
+            self.add_error("play", "A play's start or end needs its number.")
+        if event in ("start", "end") and cleaned.get("client_ms") is None:
+            self.add_error("client_ms", "A play's start or end needs the browser's time.")
+        if event == "end" and cleaned.get("covered_s") is None:
+            self.add_error("covered_s", "A play's end needs the seconds its played ranges cover.")
+        if event == "slider" and cleaned.get("value") is None:
+            self.add_error("value", "A slider report needs its value.")
+        return cleaned
+
+    def messages(self) -> list[str]:
+        return [f"{field}: {error}" for field, errors in self.errors.items() for error in errors]
+
+
+def duplicated_fields(data) -> list[str]:
+    """Names that a submitted ``QueryDict`` holds more than once, sorted."""
+    return sorted(name for name in data if len(data.getlist(name)) > 1)

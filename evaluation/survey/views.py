@@ -1,0 +1,275 @@
+"""The participant's way through: entry and consent, instructions, one page per phrase, the end.
+
+Every URL carries a random code (experiment, participant, stimulus token); nothing a browser
+receives names a condition or a database id.
+"""
+
+import logging
+
+from csp.decorators import csp_exempt
+
+from django.conf import settings
+from django.contrib import messages
+from django.db import IntegrityError, transaction
+from django.http import HttpResponse, StreamingHttpResponse
+from django.shortcuts import redirect, render
+from django.utils import timezone
+from django.views.decorators.http import (
+    require_GET,
+    require_http_methods,
+    require_POST,
+    require_safe,
+)
+
+from evaluation import viewing
+from evaluation.lib import errors
+from evaluation.lib.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
+from evaluation.models import PageView, Participant
+from evaluation.survey.access import (
+    browser_key,
+    clip_on_show,
+    experiment_for_code,
+    external_id,
+    participant_and_view,
+    participant_for_code,
+    prolific_id_taken,
+    remember_participant,
+    remembered_participant,
+    stimulus_for_media,
+)
+from evaluation.survey.forms import ClipEventForm, ConsentForm, PageRatingForm, duplicated_fields
+from evaluation.survey.ratelimits import limited
+
+ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
+MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
+# One line per refused page POST, naming the rule (evaluation.viewing); no participant data.
+log = logging.getLogger("evaluation.viewing")
+EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
+
+
+@require_safe
+def home(request):
+    """``/``: what this server is; participants come in through the link they were given."""
+    return render(request, "evaluation/home.html")
+
+
+@limited("entry")
+@require_http_methods(["GET", "POST"])
+def entry(request, code):
+    """``/s/<experiment code>/``: the consent page; agreeing enrols a participant."""
+    experiment = experiment_for_code(code)
+    if not experiment.admits(request.user):
+        return _not_open(request, experiment)
+    participant = remembered_participant(request, experiment)
+    if participant is not None:
+        remember_participant(request, participant)
+        return redirect(participant)
+    if taken := prolific_id_taken(request, experiment):
+        return _prolific_id_taken(request, taken)
+    if request.method == "POST" and (refused := _duplicated_fields(request)):
+        return refused
+    form = ConsentForm(request.POST if request.method == "POST" else None)
+    if request.method == "POST" and form.is_valid():
+        participant = _enrol(request, experiment)
+        if participant is None:  # the Prolific id was enrolled a moment ago, elsewhere
+            return _prolific_id_taken(request, prolific_id_taken(request, experiment))
+        remember_participant(request, participant)
+        return redirect(participant)
+    browser_key(request)  # a session from the first view on, so a double-clicked consent has one
+    return render(request, "evaluation/consent.html", {"experiment": experiment, "form": form})
+
+
+@limited("participant")
+@require_GET
+def participant_home(request, code):
+    """``/p/<participant code>/``: whatever comes next (instructions, a phrase page, the end)."""
+    participant = participant_for_code(code)
+    experiment = participant.experiment
+    remember_participant(request, participant)
+    if participant.is_complete:
+        return render(request, "evaluation/done.html", _done_context(participant))
+    if not experiment.admits(request.user):
+        return _not_open(request, experiment)
+    if participant.instructions_read_at is None:
+        return render(request, "evaluation/instructions.html", {"participant": participant})
+    position = participant.current_position()
+    view = PageView.show(participant, position)  # the page's clock starts at its first showing
+    return _phrase_page(request, participant, position, view=view)
+
+
+@limited("participant")
+@require_POST
+def start(request, code):
+    """Instructions read: go on to the first phrase."""
+    participant = participant_for_code(code)
+    if participant.instructions_read_at is None:
+        participant.instructions_read_at = timezone.now()
+        participant.save(update_fields=["instructions_read_at"])
+    return redirect(participant)
+
+
+@limited("participant")
+@require_POST
+def submit_page(request, code, position):
+    """Store the ratings of page ``position``; a second submit of a page changes nothing."""
+    participant = participant_for_code(code)
+    if not 1 <= position <= participant.page_count:
+        return HttpResponse("No such page.", status=404, content_type="text/plain")
+    if position < participant.current_position() or participant.is_complete:
+        messages.info(request, ALREADY_SUBMITTED)
+        return redirect(participant)
+    if not participant.experiment.admits(request.user):
+        return _not_open(request, participant.experiment)
+    if position > participant.current_position() or participant.instructions_read_at is None:
+        return redirect(participant)
+    if refused := _duplicated_fields(request):
+        return refused
+    clips = participant.clips_at(position)
+    form = PageRatingForm(request.POST, letters=[letter for letter, _ in clips])
+    if not form.is_valid():
+        return _phrase_page(request, participant, position, form.messages(), status=400)
+    page = PageView.record_submit(participant, position, clips, form.scores(), form.sequences())
+    if refused := viewing.refusals(page, form.scores()):
+        for refusal in refused:
+            log.info(
+                "page refused rule=%s request=%s", refusal.rule, getattr(request, "request_id", "-")
+            )
+        problems = [refusal.message for refusal in refused]
+        return _phrase_page(request, participant, position, problems, status=400)
+    try:
+        with transaction.atomic():
+            participant.store_page(position, clips, page, form.scores())
+    except IntegrityError:  # a concurrent second submit won the race
+        messages.info(request, ALREADY_SUBMITTED)
+    return redirect(participant)
+
+
+@limited("participant")
+@require_POST
+def clip_event(request, code, position, letter):
+    """What the page's script reports of clip ``letter`` on page ``position``: a play's start or
+    end, or a slider value, with the page's sequence number and the browser's measurements; the
+    server notes when it arrived. 204 once recorded; a repeat or a replay changes nothing, so the
+    page's script retries until it gets an answer."""
+    participant, view = participant_and_view(code, position)
+    if not participant.experiment.admits(request.user):
+        return _not_open(request, participant.experiment)
+    stimulus = clip_on_show(participant, view, position, letter)
+    if refused := _duplicated_fields(request):
+        return refused
+    form = ClipEventForm(request.POST)
+    if not form.is_valid():
+        return errors.bad_request_page(request, " ".join(form.messages()))
+    report = form.cleaned_data
+    if report["event"] == "slider":
+        view.record_slider(stimulus, report["value"], report["seq"])
+    else:
+        view.record_play(
+            stimulus, report["event"], report["play"], report["seq"], report["client_ms"],
+            report["covered_s"] if report["event"] == "end" else None,
+        )  # fmt: skip
+    return HttpResponse(status=204)
+
+
+@csp_exempt()  # a video or image, not a document: a policy header would only add a header
+@limited("media")
+@require_safe
+def stimulus_media(request, token, kind):
+    """A stimulus's video or poster, with byte ranges and only neutral headers (no file name),
+    from whatever storage holds it (a folder, or S3 streamed through here: README, Deployment)."""
+    stimulus = stimulus_for_media(token, request.user)
+    stored = stimulus.media_file(kind)
+    if stored is None:
+        return HttpResponse("No such media.", status=404, content_type="text/plain")
+    try:
+        media = open_stored(stored)
+    except StorageUnavailable:  # logged by open_stored
+        response = HttpResponse("Media storage unavailable.", status=503, content_type="text/plain")
+        response["Retry-After"] = "30"
+        return response
+    if media is None:  # in the database, not in storage: logged by open_stored
+        return HttpResponse("No such media.", status=404, content_type="text/plain")
+    size, content_type = media.size, MEDIA_TYPES[kind]
+    try:
+        byte_range = parse_range(request.headers.get("Range"), size)
+    except UnsatisfiableRange:
+        response = HttpResponse(status=416)
+        response["Content-Range"] = f"bytes */{size}"
+        return response
+    first, last = byte_range or (0, size - 1)
+    response = StreamingHttpResponse(media.chunks(first, last), content_type=content_type)
+    if byte_range:
+        response.status_code = 206
+        response["Content-Range"] = f"bytes {first}-{last}/{size}"
+    response["Content-Length"] = str(last - first + 1)
+    response["Accept-Ranges"] = "bytes"
+    response["Cache-Control"] = "private, max-age=3600"
+    return response
+
+
+def _enrol(request, experiment) -> Participant | None:
+    """Enrol this browser, once: concurrent consents from one session all find the first one's
+    participant (a database constraint decides). None when the Prolific id is taken."""
+    key = browser_key(request)
+    ids = {field: external_id(request, name) for name, field in EXTERNAL_IDS.items()}
+    user_agent = request.headers.get("User-Agent", "")
+    try:
+        with transaction.atomic():
+            return Participant.enrol(experiment, ids, user_agent, browser_key=key)
+    except IntegrityError:
+        return experiment.participants.filter(browser_key=key).first()
+
+
+def _prolific_id_taken(request, participant):
+    """One attempt per Prolific id: a visitor who has not shown they are its participant."""
+    context = {"experiment": participant.experiment, "finished": participant.is_complete}
+    return render(request, "evaluation/prolific_taken.html", context, status=403)
+
+
+def _not_open(request, experiment):
+    """The experiment's own page saying it is closed (410 Gone) or not open yet (403)."""
+    status = 410 if experiment.status == experiment.Status.CLOSED else 403
+    return render(request, "evaluation/closed.html", {"experiment": experiment}, status=status)
+
+
+def _duplicated_fields(request):
+    """400 when a form field is sent twice (which value was meant cannot be known), else None."""
+    names = duplicated_fields(request.POST)
+    if not names:
+        return None
+    message = f"The form sent {', '.join(names)} more than once; nothing was stored."
+    return errors.bad_request_page(request, message)
+
+
+def _phrase_page(request, participant, position, problems=(), status=200, view=None):
+    """Page ``position`` as the server last recorded it: clips played to their end are shown
+    played, with their sliders enabled, and every slider set shows its value. ``view`` is the
+    page's :class:`PageView` when the caller has it already."""
+    clips = participant.clips_at(position)
+    page = view.record(clips) if view else PageView.record_of(participant, position, clips)
+    viewed = page.viewed()
+    context = {
+        "participant": participant,
+        "experiment": participant.experiment,
+        "position": position,
+        "clips": [
+            (x, stimulus, seen, viewed[x])
+            for (x, stimulus), seen in zip(clips, page.clips, strict=True)
+        ],
+        "last_seq": page.last_seq,
+        "every_clip_viewed": all(viewed.values()),
+        "every_clip_rated": all(seen.slider is not None for seen in page.clips),
+        "clock_scale": settings.SURVEY_VIEWING_CLOCK_SCALE,
+        "own_link": request.build_absolute_uri(participant.get_absolute_url()),
+        "errors": problems,
+        "mute_clips": settings.SURVEY_MUTE_CLIPS,
+    }
+    return render(request, "evaluation/phrase.html", context, status=status)
+
+
+def _done_context(participant):
+    return {
+        "participant": participant,
+        "experiment": participant.experiment,
+        "return_link": participant.experiment.completion_link(participant.completion_code),
+    }

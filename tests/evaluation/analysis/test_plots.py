@@ -1,0 +1,71 @@
+"""evaluation.analysis.plots returns valid SVG that carries its "computed over" caption; no database."""
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from evaluation.analysis import plots
+from evaluation.analysis.statistics import sample_caption
+from tests.evaluation.simulated_ratings import simulate
+
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+@pytest.fixture(scope="module")
+def ratings():
+    return simulate(seed=4, participants=8, phrases=3)
+
+
+def svg_text(svg: str) -> str:
+    """All text of an SVG document, whitespace collapsed (wrapped lines joined)."""
+    root = ET.fromstring(svg)
+    assert root.tag == f"{SVG}svg"
+    return " ".join(" ".join(root.itertext()).split())
+
+
+def figures(ratings, caption):
+    return {
+        "box": plots.condition_box_plot(ratings, caption),
+        "box of means": plots.condition_box_plot(ratings, caption, over="participant_means"),
+        "phrase means": plots.phrase_means_plot(ratings, caption),
+        "time on page": plots.time_on_page_plot([12.5, 30.0, 41.2, 18.0, 95.0], caption),
+    }
+
+
+def test_every_figure_is_svg_with_its_caption(ratings):
+    caption = sample_caption(ratings, note="SIMULATED ratings, not human")
+    for name, svg in figures(ratings, caption).items():
+        assert caption in svg_text(svg), name
+
+
+def test_the_titles_say_what_is_plotted(ratings):
+    found = figures(ratings, "c")
+    assert "Scores per condition (ratings)" in svg_text(found["box"])
+    assert "(per-participant condition means)" in svg_text(found["box of means"])
+    assert "over the phrase's ratings" in svg_text(found["phrase means"])
+    assert "Time on page (5 pages)" in svg_text(found["time on page"])
+
+
+def test_the_box_plot_names_every_condition(ratings):
+    text = svg_text(plots.condition_box_plot(ratings, "c"))
+    assert all(condition in text for condition in ratings.conditions)
+
+
+def test_the_same_data_give_the_same_bytes(ratings):
+    assert plots.phrase_means_plot(ratings, "c") == plots.phrase_means_plot(ratings, "c")
+
+
+def test_a_caption_is_text_not_mathtext_or_markup(ratings):
+    caption = "costs $5 & <more> than $10"
+    assert caption in svg_text(plots.condition_box_plot(ratings, caption))
+
+
+def test_time_on_page_ignores_missing_values_and_takes_none():
+    assert "Time on page (2 pages)" in svg_text(plots.time_on_page_plot([np.nan, 3.0, 4.0], "c"))
+    assert "Time on page (0 pages)" in svg_text(plots.time_on_page_plot([], "c"))
+
+
+def test_the_box_plot_refuses_an_unknown_sample(ratings):
+    with pytest.raises(ValueError, match="over must be"):
+        plots.condition_box_plot(ratings, "c", over="phrases")
