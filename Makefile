@@ -15,7 +15,7 @@ PYTEST_ARGS ?=
 # TEST_PROCESSES="-n 0" runs the suite in one process.
 TEST_PROCESSES ?= -n auto --dist worksteal
 # make demo CORPUS=var/own/corpus MODELS=var/own/models DEMO_ARGS="--phrases 3 --min-s 2":
-# the survey on your own recordings (README: "The whole study on your own recordings").
+# the survey on your own recordings (docs/recordings.md: "The whole study on your own recordings").
 CORPUS ?=
 MODELS ?=
 DEMO_ARGS ?=

@@ -1,3 +1,5 @@
+"""The deployment app: registers config.checks and makes the cache table at each migrate."""
+
 from django.apps import AppConfig, apps
 from django.db.models.signals import post_migrate
 

@@ -1,3 +1,5 @@
+"""The ASGI entry point (``config.settings``)."""
+
 import os
 
 from django.core.asgi import get_asgi_application

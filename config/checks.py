@@ -1,4 +1,4 @@
-"""System checks for settings that must agree (``manage.py check``; README: Deployment).
+"""System checks for settings that must agree (``manage.py check``; docs/configuration.md).
 
 Each has an id ``headmotion.E…`` (the server should not run so) or ``headmotion.W…`` (it runs,
 but not as documented) and a hint that says what to set. None of them touches the database.

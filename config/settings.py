@@ -1,4 +1,4 @@
-"""Django settings, read from the environment (see README: Configuration)."""
+"""Django settings, read from the environment (see docs/configuration.md)."""
 
 from datetime import timedelta
 from pathlib import Path
@@ -16,7 +16,7 @@ BASE_DIR = Path(__file__).resolve().parent.parent
 VAR_DIR = BASE_DIR / paths.var_dir()
 
 # "production" refuses to start without a secret key and allowed hosts of its own and turns on
-# HTTPS-only cookies, HSTS and the redirect to HTTPS (README: Deployment).
+# HTTPS-only cookies, HSTS and the redirect to HTTPS (docs/deployment.md).
 PROFILE = env_choice("DJANGO_SETTINGS_PROFILE", ("development", "production"), "development")
 PRODUCTION = PROFILE == "production"
 
@@ -227,7 +227,7 @@ else:
         "rate_limits": {"BACKEND": "evaluation.lib.counters.CounterCache"},
     }
 
-# Participant rate limits (django-ratelimit; evaluation.survey.ratelimits, README: Limits). Per
+# Participant rate limits (django-ratelimit; evaluation.survey.ratelimits, docs/limits.md). Per
 # participant: every request under /p/<code>/ and the media a browser session fetches. Per
 # address: the consent page, the one way in before a participant exists, generous for a lab or
 # a NAT that puts many participants behind one address. "off" switches a limit off.
@@ -239,7 +239,7 @@ RATELIMIT_USE_CACHE = "default" if REDIS_URL else "rate_limits"
 # both. config.checks has the project's own check of the rate limits' cache.
 SILENCED_SYSTEM_CHECKS = ["django_ratelimit.W001", "django_ratelimit.E003"]
 
-# Request limits (README: Configuration). A phrase page with 26 clips posts 27 fields (score_A
+# Request limits (docs/limits.md). A phrase page with 26 clips posts 27 fields (score_A
 # to score_Z and the form token) in under 1 KiB; a clip report 4 fields. Bodies over the size
 # limit, or with more fields, are answered 400 before any view runs. The field count stays at
 # Django's 1000: the admin's pages of a page view list every clip event as an inline row.
@@ -284,7 +284,7 @@ LOGGING = {
 
 # Bench and test only: the viewing clock runs this many times faster than real time, so that a
 # load run (bench/load) or a fault test can play a page's clips "to their end" in a fraction of
-# their length and still pass evaluation.viewing's rule. The production profile refuses any
+# their length and still pass evaluation.models.viewing's rule. The production profile refuses any
 # value but 1 (system check headmotion.E006).
 SURVEY_VIEWING_CLOCK_SCALE = env_float("HEADMOTION_VIEWING_CLOCK_SCALE", 1.0, minimum=1.0)
 if PRODUCTION and SURVEY_VIEWING_CLOCK_SCALE != 1.0:

@@ -1,3 +1,5 @@
+"""The project's URLs: the admin at /admin/, the evaluation app everywhere else."""
+
 from django.contrib import admin
 from django.urls import include, path
 

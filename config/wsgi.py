@@ -1,3 +1,5 @@
+"""The WSGI entry point that gunicorn serves (``config.settings``)."""
+
 import os
 
 from django.core.wsgi import get_wsgi_application

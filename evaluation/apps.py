@@ -1,3 +1,5 @@
+"""The evaluation app: the survey, its clips, admin and results, under one app label."""
+
 from django.apps import AppConfig
 
 

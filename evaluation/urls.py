@@ -1,3 +1,5 @@
+"""The app's URLs: the participant's survey and the staff's results pages."""
+
 from django.urls import path
 
 from evaluation.results import views as results

@@ -136,8 +136,9 @@ def render_clips(
             index = futures[future]
             try:
                 clip, error, seconds = future.result()
-            except Exception as error:  # the worker process died (BrokenProcessPool)
-                clip, error, seconds = None, f"{type(error).__name__}: {error}", 0.0
+            except Exception as died:  # the worker process died (BrokenProcessPool)
+                # Not "as error": Python unbinds that name when the except block ends.
+                clip, error, seconds = None, f"{type(died).__name__}: {died}", 0.0
             results[index] = ClipResult(started[index], clip, error, seconds)
             if progress is not None:
                 progress(done, len(started), results[index])

@@ -1,7 +1,7 @@
 """``make demo``: build what the study's survey needs, then serve it on http://127.0.0.1:8000.
 
 1. the procedural corpus (var/corpus; 1.5 to 3 minutes the first time) - PROCEDURAL DATA;
-2. the trained models (committed under models/; see README for why);
+2. the trained models (committed under models/; docs/models.md says why);
 3. the database (var/db.sqlite3), an admin account and the study's experiment
    (``stimuli.study.definition``: its conditions, their models, 9 test phrases);
 4. the study's stimuli, 9 phrases x 4 conditions, made by the app's own background tasks
@@ -13,7 +13,7 @@
 Everything already built is reused, so a second run starts in seconds. Ctrl-C stops both
 processes.
 
-On your own recordings (README: "The whole study on your own recordings"), HEADMOTION_CORPUS
+On your own recordings (docs/recordings.md: "The whole study on your own recordings"), HEADMOTION_CORPUS
 names the imported corpus and HEADMOTION_MODELS the models trained on it (``make demo
 CORPUS=... MODELS=...`` sets both); nothing procedural is built then, and models trained on
 other data are refused. ``--phrases``, ``--min-s`` and ``--max-s`` choose fewer or other phrases
@@ -47,7 +47,7 @@ WORKERS = int(os.environ.get("DEMO_WORKERS", "2"))
 ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
 # Opt-in: DEMO_SIMULATED=20 adds 20 SIMULATED participants (once), so the report has data.
 SIMULATED_VARIABLE = "DEMO_SIMULATED"
-# As the README's deployment section says: two workers for two cores, threads so that streaming
+# As docs/deployment.md says: two workers for two cores, threads so that streaming
 # clips (each page preloads every clip) does not hold a whole worker.
 GUNICORN_ARGS = [
     "-c", "config/gunicorn.py",  # the keep-alive every deployment shares

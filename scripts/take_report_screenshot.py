@@ -1,4 +1,4 @@
-"""A screenshot of an experiment's results report for the README: ``docs/report.png``.
+"""A screenshot of an experiment's results report for the docs: ``docs/report.png``.
 
 Usage: ``python -m scripts.take_report_screenshot BASE_URL SLUG --user admin --password-file
 var/demo/admin-password.txt --out docs/report.png``, against a server where the experiment has

@@ -1,4 +1,4 @@
-"""Screenshots of a survey page for the README: ``docs/survey_desktop.png`` and ``survey_phone.png``.
+"""Screenshots of a survey page for the docs: ``docs/survey_desktop.png`` and ``survey_phone.png``.
 
 Usage: ``python -m scripts.take_screenshots BASE_URL ENTRY_PATH --out docs/``, e.g.
 ``python -m scripts.take_screenshots http://127.0.0.1:8000 /s/<experiment code>/ --out docs/``.

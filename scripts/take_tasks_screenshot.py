@@ -1,4 +1,4 @@
-"""A screenshot of an experiment's clip tasks for the README: ``docs/tasks.png``.
+"""A screenshot of an experiment's clip tasks for the docs: ``docs/tasks.png``.
 
 Usage: ``python -m scripts.take_tasks_screenshot BASE_URL SLUG --password PW --out docs/``
 against a running ``make demo`` (user ``admin``; its password is in var/demo/admin-password.txt).

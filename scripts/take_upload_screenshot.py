@@ -1,4 +1,4 @@
-"""A screenshot of an experiment's upload page after a refused ZIP, for the README: ``docs/upload.png``.
+"""A screenshot of an experiment's upload page after a refused ZIP, for the docs: ``docs/upload.png``.
 
 Usage: ``python -m scripts.take_upload_screenshot BASE_URL EXPERIMENT_ID ZIP --user U --password P
 --out docs/upload.png``. It logs in to the admin as ``U``, uploads ``ZIP`` on the experiment's

@@ -1,3 +1,5 @@
+"""``python -m synthesis``: runs :func:`synthesis.cli.cli`."""
+
 import sys
 
 from synthesis.cli import cli

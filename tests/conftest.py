@@ -25,6 +25,16 @@ def seed():
     return value
 
 
+@pytest.fixture(scope="session")
+def django_db_modify_db_settings(django_db_modify_db_settings_parallel_suffix, testrun_uid):
+    """Test databases named for this run too (``test_test_gw0_<run>``), not only for the xdist
+    worker: two runs at once in one checkout, or on one PostgreSQL server, used the same SQLite
+    file or database and broke each other ("disk I/O error", refused connections)."""
+    from pytest_django.fixtures import _set_suffix_to_test_databases
+
+    _set_suffix_to_test_databases(suffix=testrun_uid[:8])
+
+
 # What a test needs to touch the database: pytest-django's fixtures (through any fixture that
 # depends on them, since ``fixturenames`` is the closure), its marker, or the subprocess tests'
 # ``database_url``. Every test that touches it must say so, or pytest-django refuses the query.

@@ -22,7 +22,7 @@ from pathlib import Path
 from urllib.parse import urlsplit, urlunsplit
 
 ROOT = Path(__file__).resolve().parents[2]
-# As scripts/demo.py serves the survey (README: Deployment): two workers for two cores, threads
+# As scripts/demo.py serves the survey (docs/deployment.md): two workers for two cores, threads
 # so that streaming clips does not hold a worker. No access log: it would cost CPU per request.
 WORKERS, THREADS = 2, 4
 RATE_LIMIT_VARIABLE = "HEADMOTION_PARTICIPANT_RATE_LIMIT"

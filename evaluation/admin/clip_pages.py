@@ -23,7 +23,6 @@ from django.utils.decorators import method_decorator
 from django.utils.html import format_html
 from django.views.decorators.http import require_POST
 
-from evaluation import ordering
 from evaluation.admin.forms import (
     ConditionModelsForm,
     HeadMeshForm,
@@ -31,7 +30,7 @@ from evaluation.admin.forms import (
     TextPhrasesForm,
 )
 from evaluation.clips import intake, tasks
-from evaluation.models import ClipJob, Experiment, ExperimentHead
+from evaluation.models import ClipJob, Experiment, ExperimentHead, ordering
 
 
 def render_settings() -> dict:

@@ -9,11 +9,11 @@ from django import forms
 from django.contrib import admin, messages
 from django.db import models
 from django.db.models import Count
-from django.urls import path, reverse
+from django.urls import reverse
 from django.utils.html import format_html, format_html_join
 
-from evaluation.admin import uploads
 from evaluation.admin.clip_pages import ClipTasksAdmin
+from evaluation.admin.uploads import ClipUploadAdmin
 from evaluation.clips import readiness
 from evaluation.models import (
     AttentionAnswer,
@@ -68,7 +68,7 @@ class ExperimentForm(forms.ModelForm):
 
 
 @admin.register(Experiment)
-class ExperimentAdmin(ClipTasksAdmin, admin.ModelAdmin):
+class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     form = ExperimentForm
     # Django 6's default for a return link typed without a scheme; silences its warning now.
     formfield_overrides = {models.URLField: {"assume_scheme": "https"}}
@@ -78,15 +78,6 @@ class ExperimentAdmin(ClipTasksAdmin, admin.ModelAdmin):
     readonly_fields = ["code", "created_at", "ready", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
     actions = ["open_experiments", "close_experiments"]
-
-    def get_urls(self):
-        upload = self.admin_site.admin_view(
-            lambda request, pk: uploads.upload_view(request, pk, model_admin=self)
-        )
-        return [
-            path("<int:pk>/upload/", upload, name="evaluation_experiment_upload"),
-            *super().get_urls(),
-        ]
 
     def get_queryset(self, request):
         return (

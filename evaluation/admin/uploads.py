@@ -9,7 +9,7 @@ from django.contrib import messages
 from django.core.exceptions import PermissionDenied
 from django.shortcuts import get_object_or_404, redirect
 from django.template.response import TemplateResponse
-from django.urls import reverse
+from django.urls import path, reverse
 from django.views.decorators.http import require_http_methods
 
 from evaluation.clips import readiness, uploads
@@ -78,51 +78,64 @@ class ZipUploadForm(forms.Form):
 FORMS = {"clip": ClipUploadForm, "zip": ZipUploadForm}
 
 
-@require_http_methods(["GET", "POST"])
-def upload_view(request, object_id: int, *, model_admin):
-    """GET: the two forms; POST (``upload=clip`` or ``zip``): store, or list every problem."""
-    experiment = get_object_or_404(Experiment, pk=object_id)
-    if not model_admin.has_change_permission(request, experiment):
-        raise PermissionDenied
-    chosen = request.POST.get("upload") if request.method == "POST" else None
-    bound = {}
-    for name, form_class in FORMS.items():
-        data = (request.POST, request.FILES) if chosen == name else ()
-        bound[name] = form_class(experiment, *data)
-    problems = []
-    if request.method == "POST":
-        form = bound.get(chosen)
-        if getattr(request, "upload_over_limit", False):
-            limit = uploads.format_size(uploads.max_bytes())
-            problems = [f"The upload is over the limit of {limit}; it was not read to its end."]
-        elif form is None:
-            problems = ["The form sent names no upload (clip or zip)."]
-        elif form.is_valid():
-            try:
-                stored = form.upload()
-            except uploads.UploadRejected as error:
-                problems = error.problems
-            else:
-                messages.success(request, _stored_message(stored))
-                return redirect("admin:evaluation_experiment_change", experiment.pk)
-    context = {
-        **model_admin.admin_site.each_context(request),
-        "opts": Experiment._meta,
-        "original": experiment,
-        "title": f"Upload clips: {experiment.title}",
-        "clip_form": bound["clip"],
-        "zip_form": bound["zip"],
-        "problems": problems,
-        "chosen": chosen,
-        "limit": uploads.format_size(uploads.max_bytes()),
-        "ready_problems": readiness.check(experiment),
-        "has_responses": experiment.has_responses(),
-        "change_url": reverse("admin:evaluation_experiment_change", args=[experiment.pk]),
-    }
-    failed = request.method == "POST"
-    return TemplateResponse(
-        request, "admin/evaluation/experiment/upload.html", context, status=400 if failed else 200
-    )
+class ClipUploadAdmin:
+    """Mixin for ExperimentAdmin: the experiment's upload page. Every page of an experiment is
+    added this way, a mixin whose ``get_urls`` adds its paths (as ``ClipTasksAdmin``)."""
+
+    def get_urls(self):
+        upload = self.admin_site.admin_view(require_http_methods(["GET", "POST"])(self.upload_view))
+        return [
+            path("<int:pk>/upload/", upload, name="evaluation_experiment_upload"),
+            *super().get_urls(),
+        ]
+
+    def upload_view(self, request, pk: int):
+        """GET: the two forms; POST (``upload=clip`` or ``zip``): store, or list every problem."""
+        experiment = get_object_or_404(Experiment, pk=pk)
+        if not self.has_change_permission(request, experiment):
+            raise PermissionDenied
+        chosen = request.POST.get("upload") if request.method == "POST" else None
+        bound = {}
+        for name, form_class in FORMS.items():
+            data = (request.POST, request.FILES) if chosen == name else ()
+            bound[name] = form_class(experiment, *data)
+        problems = []
+        if request.method == "POST":
+            form = bound.get(chosen)
+            if getattr(request, "upload_over_limit", False):
+                limit = uploads.format_size(uploads.max_bytes())
+                problems = [f"The upload is over the limit of {limit}; it was not read to its end."]
+            elif form is None:
+                problems = ["The form sent names no upload (clip or zip)."]
+            elif form.is_valid():
+                try:
+                    stored = form.upload()
+                except uploads.UploadRejected as error:
+                    problems = error.problems
+                else:
+                    messages.success(request, _stored_message(stored))
+                    return redirect("admin:evaluation_experiment_change", experiment.pk)
+        context = {
+            **self.admin_site.each_context(request),
+            "opts": Experiment._meta,
+            "original": experiment,
+            "title": f"Upload clips: {experiment.title}",
+            "clip_form": bound["clip"],
+            "zip_form": bound["zip"],
+            "problems": problems,
+            "chosen": chosen,
+            "limit": uploads.format_size(uploads.max_bytes()),
+            "ready_problems": readiness.check(experiment),
+            "has_responses": experiment.has_responses(),
+            "change_url": reverse("admin:evaluation_experiment_change", args=[experiment.pk]),
+        }
+        failed = request.method == "POST"
+        return TemplateResponse(
+            request,
+            "admin/evaluation/experiment/upload.html",
+            context,
+            status=400 if failed else 200,
+        )
 
 
 def _stored_message(stored: uploads.Stored) -> str:

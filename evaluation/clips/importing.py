@@ -7,10 +7,9 @@ On any error nothing is stored, in the database or in media storage.
 from django.core.files.storage import default_storage
 from django.db import transaction
 
-from evaluation import ordering
 from evaluation.clips import store
 from evaluation.clips.store import ImportRefused
-from evaluation.models import Condition, Experiment
+from evaluation.models import Condition, Experiment, ordering
 from stimuli.manifest import ManifestSpec
 
 

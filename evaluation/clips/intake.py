@@ -20,9 +20,8 @@ from django.core.files import File
 from django.core.files.storage import default_storage
 from django.db import transaction
 
-from evaluation import ordering
 from evaluation.clips import tables
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase
+from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
 from stimuli import pipeline
 
 

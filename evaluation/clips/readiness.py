@@ -8,10 +8,10 @@ admin shows the result on the experiment's page and refuses to open an experimen
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from evaluation.clips import rules
+
 # A page labels its clips A to Z: the conditions, and one attention check on some pages.
 MAX_CLIPS_PER_PAGE = 26
-# The clips of a phrase may differ by this many frames (the importer's rule, evaluation.clips.importing).
-FRAME_TOLERANCE = 1
 
 
 @dataclass(frozen=True)
@@ -85,13 +85,8 @@ def _phrase_problems(key: str, clips: Mapping[str, ClipFacts], names: list[str])
         found.append(f"Phrase {key!r} has no clip for {_listing(missing)}.")
     if not clips:
         return found
-    frames = {name: clip.frame_count for name, clip in clips.items()}
-    if max(frames.values()) - min(frames.values()) > FRAME_TOLERANCE:
-        listing = ", ".join(f"{name} {n}" for name, n in frames.items())
-        found.append(
-            f"The clips of phrase {key!r} differ in length by more than {FRAME_TOLERANCE} frame "
-            f"({listing} frames)."
-        )
+    if problem := rules.length_problem({n: clip.frame_count for n, clip in clips.items()}):
+        found.append(f"Phrase {key!r}: {problem}.")
     # A WebM or poster for some clips of a page and not others would set those clips apart.
     for kind, label in (("has_webm", "a WebM"), ("has_poster", "a poster")):
         with_it = [name for name, clip in clips.items() if getattr(clip, kind)]

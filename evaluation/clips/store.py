@@ -28,10 +28,9 @@ from django.core.files import File
 from django.core.files.storage import default_storage
 from django.db import transaction
 
-from evaluation import ordering
 from evaluation.clips import rules
 from evaluation.clips.rules import SUFFIXES
-from evaluation.models import AttentionCheck, AttentionClip, Experiment, Phrase, Stimulus
+from evaluation.models import AttentionCheck, AttentionClip, Experiment, Phrase, Stimulus, ordering
 from renderer import padding
 from stimuli.manifest import ManifestError, PhraseSpec
 

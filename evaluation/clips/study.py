@@ -4,9 +4,8 @@ the study's stimuli reach participants by the same path as a researcher's."""
 from django.core.files.storage import default_storage
 from django.db import transaction
 
-from evaluation import ordering
 from evaluation.clips.intake import JobError, make_job, save_file
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase
+from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
 
 
 @transaction.atomic

@@ -53,7 +53,8 @@ def read_table(
 
 
 def _read(text: str, where: str, required: tuple, optional: tuple) -> Table:
-    reader = csv.DictReader(io.StringIO(text, newline=""))
+    # strict: a quote left open at the end of the file is an error, not a value running to it.
+    reader = csv.DictReader(io.StringIO(text, newline=""), strict=True)
     columns = [c.strip() for c in reader.fieldnames or []]
     problems = []
     missing = [c for c in required if c not in columns]

@@ -19,11 +19,10 @@ from django.core.files.storage import default_storage
 from django.db import transaction
 from django.utils import timezone
 
-from evaluation import ordering
 from evaluation.clips.intake import JobError, local_copy, save_file
 from evaluation.clips.publishing import publish_phrase
 from evaluation.clips.rules import SUFFIXES
-from evaluation.models import ClipJob, ConditionMotion, ExperimentHead
+from evaluation.models import ClipJob, ConditionMotion, ExperimentHead, ordering
 from stimuli import pipeline
 from stimuli.manifest import ManifestError
 from synthesis import paths

@@ -4,7 +4,7 @@ import django.db.models.deletion
 import django.utils.timezone
 from django.db import migrations, models
 
-import evaluation.ordering
+import evaluation.models.ordering
 
 
 class Migration(migrations.Migration):
@@ -26,7 +26,7 @@ class Migration(migrations.Migration):
                 (
                     "code",
                     models.CharField(
-                        default=evaluation.ordering.new_token, max_length=32, unique=True
+                        default=evaluation.models.ordering.new_token, max_length=32, unique=True
                     ),
                 ),
                 ("title", models.CharField(max_length=200)),
@@ -123,7 +123,7 @@ class Migration(migrations.Migration):
                 (
                     "code",
                     models.CharField(
-                        default=evaluation.ordering.new_token, max_length=32, unique=True
+                        default=evaluation.models.ordering.new_token, max_length=32, unique=True
                     ),
                 ),
                 ("prolific_pid", models.CharField(blank=True, max_length=64)),
@@ -133,11 +133,13 @@ class Migration(migrations.Migration):
                 ("consented_at", models.DateTimeField()),
                 ("instructions_read_at", models.DateTimeField(blank=True, null=True)),
                 ("phrase_order", models.JSONField()),
-                ("order_seed", models.BigIntegerField(default=evaluation.ordering.new_seed)),
+                ("order_seed", models.BigIntegerField(default=evaluation.models.ordering.new_seed)),
                 ("pages_done", models.PositiveSmallIntegerField(default=0)),
                 (
                     "completion_code",
-                    models.CharField(default=evaluation.ordering.completion_code, max_length=16),
+                    models.CharField(
+                        default=evaluation.models.ordering.completion_code, max_length=16
+                    ),
                 ),
                 ("completed_at", models.DateTimeField(blank=True, null=True)),
                 (
@@ -223,7 +225,7 @@ class Migration(migrations.Migration):
                 (
                     "token",
                     models.CharField(
-                        default=evaluation.ordering.new_token, max_length=32, unique=True
+                        default=evaluation.models.ordering.new_token, max_length=32, unique=True
                     ),
                 ),
                 ("mp4", models.FileField(upload_to="stimuli/")),

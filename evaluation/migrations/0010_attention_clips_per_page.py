@@ -3,7 +3,7 @@
 import django.db.models.deletion
 from django.db import migrations, models
 
-import evaluation.ordering
+import evaluation.models.ordering
 
 
 class Migration(migrations.Migration):
@@ -24,7 +24,7 @@ class Migration(migrations.Migration):
                 (
                     "token",
                     models.CharField(
-                        default=evaluation.ordering.new_token, max_length=32, unique=True
+                        default=evaluation.models.ordering.new_token, max_length=32, unique=True
                     ),
                 ),
                 ("mp4", models.FileField(upload_to="stimuli/")),

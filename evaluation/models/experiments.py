@@ -12,7 +12,7 @@ from django.db.models import Q
 from django.urls import reverse
 from django.utils import timezone
 
-from evaluation import ordering
+from evaluation.models import ordering
 from stimuli.scales import SCALES, ScoreBand, bands_for
 
 
@@ -319,7 +319,7 @@ class Stimulus(models.Model):
 
 class AttentionCheck(models.Model):
     """A clip that shows its instruction ("Set this slider to 20"), added to one page of each
-    participant (:func:`evaluation.ordering.attention_pages`). To a browser it is one more clip:
+    participant (:func:`evaluation.models.ordering.attention_pages`). To a browser it is one more clip:
     its token and files look like a stimulus's; its answer is never a rating of a condition."""
 
     experiment = models.ForeignKey(

@@ -7,8 +7,8 @@ from django.db.models import Q
 from django.urls import reverse
 from django.utils import timezone
 
-from evaluation import ordering, viewing
 from evaluation.lib.compiled import CompiledQuery
+from evaluation.models import ordering, viewing
 from evaluation.models.experiments import (
     AttentionCheck,
     AttentionClip,

@@ -24,7 +24,7 @@ class PageRatingForm(forms.Form):
 
     Whether each clip was played to its end, and each slider set, is not this form's to say:
     the browser's word could be anything. The server's own record of the page decides
-    (:mod:`evaluation.viewing`); the score and its sequence number join that record like a
+    (:mod:`evaluation.models.viewing`); the score and its sequence number join that record like a
     slider report, so a report lost or overtaken on the way never decides which value counts.
     """
 

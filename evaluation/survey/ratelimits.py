@@ -1,4 +1,4 @@
-"""Rate limits on the participant endpoints, which a real participant never meets (README: Limits).
+"""Rate limits on the participant endpoints, which a real participant never meets (docs/limits.md).
 
 django-ratelimit counts the requests in fixed windows in Django's cache (Redis, or a table in the
 database: config.settings), so every gunicorn worker and every machine shares one count. Keys:

@@ -21,10 +21,9 @@ from django.views.decorators.http import (
     require_safe,
 )
 
-from evaluation import viewing
 from evaluation.lib import errors
 from evaluation.lib.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
-from evaluation.models import PageView, Participant
+from evaluation.models import PageView, Participant, viewing
 from evaluation.survey.access import (
     browser_key,
     clip_on_show,
@@ -42,8 +41,8 @@ from evaluation.survey.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
 MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
-# One line per refused page POST, naming the rule (evaluation.viewing); no participant data.
-log = logging.getLogger("evaluation.viewing")
+# One line per refused page POST, naming the rule (evaluation.models.viewing); no participant data.
+log = logging.getLogger("evaluation.models.viewing")
 EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
 
 
@@ -176,7 +175,7 @@ def clip_event(request, code, position, letter):
 @require_safe
 def stimulus_media(request, token, kind):
     """A stimulus's video or poster, with byte ranges and only neutral headers (no file name),
-    from whatever storage holds it (a folder, or S3 streamed through here: README, Deployment)."""
+    from whatever storage holds it (a folder, or S3 streamed through here: docs/deployment.md)."""
     stimulus = stimulus_for_media(token, request.user)
     stored = stimulus.media_file(kind)
     if stored is None:

@@ -1,6 +1,6 @@
 // One phrase page. Each clip reports to the server (its section's data-report-url) when a play
 // starts from the beginning and when it ends, with the browser's own measurements, and every
-// value set on its slider. The server decides at Submit what counts (evaluation/viewing.py,
+// value set on its slider. The server decides at Submit what counts (evaluation/models/viewing.py,
 // docs/viewing.md); the page only makes sure its account arrives:
 // - every report carries the page's sequence number, so order never depends on the network;
 // - reports wait in an outbox (kept in sessionStorage too, so a reload resends them) and are

@@ -252,7 +252,7 @@ def finish_participants(client, experiment, n, seed=0, low_reference=0, ids=None
         for position in range(1, person.page_count + 1):
             scores = []
             for _, stimulus in person.clips_at(position):
-                if isinstance(stimulus, AttentionCheck):
+                if not isinstance(stimulus, Stimulus):  # an attention check
                     scores.append(stimulus.instructed_score)  # an attentive participant
                     continue
                 name = stimulus.condition.name

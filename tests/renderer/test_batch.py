@@ -65,3 +65,17 @@ def test_jobs_from_a_generator_start_as_they_come(tmp_path):
 def test_render_clips_rejects_no_workers(tmp_path):
     with pytest.raises(ValueError, match="workers"):
         render_clips([], workers=0)
+
+
+class _KillsItsWorker:
+    """Unpickled in the worker, it ends that process at once, as a crash in OpenGL would."""
+
+    def __reduce__(self):
+        import os
+
+        return (os._exit, (3,))
+
+
+def test_a_job_whose_worker_dies_is_reported_as_failed(tmp_path):
+    results = render_clips([RenderJob(_KillsItsWorker(), tmp_path, settings=SMALL)], workers=1)
+    assert not results[0].ok and results[0].error.startswith("BrokenProcessPool")

@@ -13,7 +13,6 @@ from django.core.management.base import BaseCommand, CommandError
 from django.db import transaction
 from django.utils import timezone
 
-from evaluation import ordering
 from evaluation.analysis.simulation import condition_means, simulate_pages
 from evaluation.models import (
     ClipEvent,
@@ -24,6 +23,7 @@ from evaluation.models import (
     Rating,
     Response,
     SliderValue,
+    ordering,
 )
 
 PLAY_SLACK_S = 0.3  # each simulated play lasts its clip and this much more

@@ -1,6 +1,6 @@
 """The survey over a network that delays, loses and reorders the page's reports, and goes offline
 for a while: no honest play is refused, every stored score is the last value set on screen, and a
-page reported at once without playback is still refused (evaluation/viewing.py)."""
+page reported at once without playback is still refused (evaluation/models/viewing.py)."""
 
 import random
 

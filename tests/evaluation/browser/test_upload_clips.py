@@ -8,8 +8,8 @@ from django.contrib.auth.models import User
 
 from evaluation.models import Experiment, Phrase, Stimulus
 from tests.evaluation.browser.test_accessibility import AXE
-from tests.evaluation.factories import CONDITIONS
 from tests.evaluation.clips.test_uploads import csv_zip, good_rows, stored_files
+from tests.evaluation.factories import CONDITIONS
 from tests.evaluation.upload_media import upload_set
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]

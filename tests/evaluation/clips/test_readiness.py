@@ -33,8 +33,8 @@ def test_it_names_a_phrase_without_a_clip_for_every_condition():
 def test_it_names_clips_of_a_phrase_that_differ_by_more_than_a_frame():
     lengths = {"ground_truth": clip(25), "rnn": clip(26), "encoder_decoder": clip(27)}
     assert problems(facts(phrases={"p1": lengths})) == [
-        "The clips of phrase 'p1' differ in length by more than 1 frame "
-        "(ground_truth 25, rnn 26, encoder_decoder 27 frames)."
+        "Phrase 'p1': its clips differ in length by more than one frame "
+        "(ground_truth: 25 frames; rnn: 26 frames; encoder_decoder: 27 frames)."
     ]
 
 

@@ -1,4 +1,4 @@
-"""Request limits (README: Configuration): a real page post fits by far; an over-limit body is a
+"""Request limits (docs/limits.md): a real page post fits by far; an over-limit body is a
 logged 400 before any view runs, and nothing is stored."""
 
 import logging

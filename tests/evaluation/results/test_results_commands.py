@@ -9,9 +9,16 @@ from scipy import stats
 
 from django.core.management import CommandError, call_command
 
-from evaluation import viewing
 from evaluation.analysis.simulation import DEFAULT_MEANS
-from evaluation.models import ClipEvent, PageView, Participant, Rating, Response, SliderValue
+from evaluation.models import (
+    ClipEvent,
+    PageView,
+    Participant,
+    Rating,
+    Response,
+    SliderValue,
+    viewing,
+)
 
 
 def run(*args) -> str:

@@ -9,8 +9,16 @@ import pytest
 from django.db.models import ProtectedError
 from django.utils import timezone
 
-from evaluation import ordering
-from evaluation.models import AttentionAnswer, AttentionCheck, ClipEvent, Participant, Rating
+from evaluation.clips.attention_checks import add_check
+from evaluation.models import (
+    AttentionAnswer,
+    AttentionCheck,
+    ClipEvent,
+    Participant,
+    Rating,
+    Stimulus,
+    ordering,
+)
 from evaluation.results import downloads
 from tests.evaluation.factories import build_experiment, finish_participants, watch_and_rate
 
@@ -21,16 +29,17 @@ def check_page(participant) -> int:
 
 
 def check_letter(participant, position) -> str:
-    (letter,) = [
-        x for x, clip in participant.clips_at(position) if isinstance(clip, AttentionCheck)
-    ]
+    (letter,) = [x for x, clip in participant.clips_at(position) if not isinstance(clip, Stimulus)]
     return letter
 
 
 @pytest.fixture
-def checked(db, clips):
-    """An open experiment of 3 phrases with one attention check asking for 20."""
-    return build_experiment(clips, phrase_count=3, attention_scores=[20])
+def checked(db, clips, media_root):
+    """An open experiment of 3 phrases with one attention check asking for 20, added as
+    ``manage.py add_attention_checks`` adds one (a clip per phrase, padded with its clips)."""
+    experiment = build_experiment(clips, phrase_count=3)
+    add_check(experiment, 20, {kind: clips[kind] for kind in ("mp4", "webm", "poster")})
+    return experiment
 
 
 @pytest.fixture
@@ -159,7 +168,7 @@ def test_the_answer_is_stored_apart_from_the_ratings(client, person):
 def test_rating_rows_keep_the_letters_of_a_page_with_a_check(client, checked):
     (person,) = finish_participants(client, checked, 1)
     position = check_page(person)
-    shown = {c.pk: x for x, c in person.clips_at(position) if not isinstance(c, AttentionCheck)}
+    shown = {c.pk: x for x, c in person.clips_at(position) if isinstance(c, Stimulus)}
     rows = [r for r in checked.rating_rows() if r["position"] == position]
     ratings = {r.stimulus_id: r.score for r in Rating.objects.filter(response__position=position)}
     assert len(rows) == 4

@@ -48,7 +48,7 @@ def test_what_the_submit_claims_about_plays_is_ignored(client, participant):
 
 def test_a_page_with_nothing_recorded_is_refused_and_nothing_stored(client, participant, caplog):
     client.get(participant.get_absolute_url())  # shown, then posted at once: the 0-second page
-    with caplog.at_level("INFO", logger="evaluation.viewing"):
+    with caplog.at_level("INFO", logger="evaluation.models.viewing"):
         response = submit(client, participant, 1, ratings_post(LETTERS))
     assert response.status_code == 400
     content = response.content.decode()
@@ -57,7 +57,7 @@ def test_a_page_with_nothing_recorded_is_refused_and_nothing_stored(client, part
     assert Response.objects.count() == 0 and Rating.objects.count() == 0
     assert ClipEvent.objects.count() == 0 and SliderValue.objects.count() == 0
     # One line per refusal, naming the rule and nothing of the participant's.
-    lines = [r.getMessage() for r in caplog.records if r.name == "evaluation.viewing"]
+    lines = [r.getMessage() for r in caplog.records if r.name == "evaluation.models.viewing"]
     assert [line.split(" request=")[0] for line in lines] == ["page refused rule=not_played"] * 4
     assert participant.code not in caplog.text
 

@@ -1,8 +1,8 @@
-"""The rule over the server's record of a page (evaluation.viewing), without the database."""
+"""The rule over the server's record of a page (evaluation.models.viewing), without the database."""
 
 import pytest
 
-from evaluation.viewing import TOLERANCE_S, Clip, Event, Page, refusals, tolerance_s
+from evaluation.models.viewing import TOLERANCE_S, Clip, Event, Page, refusals, tolerance_s
 
 
 def watched(letter="A", duration_s=1.0, seq=1, client_s=10.0, length_s=1.05, arrived_s=30.0,

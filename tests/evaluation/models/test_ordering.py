@@ -1,6 +1,6 @@
 import pytest
 
-from evaluation import ordering
+from evaluation.models import ordering
 
 
 def test_phrase_order_is_reproducible_from_the_seed():
