@@ -32,6 +32,9 @@
   const kept = loadKept();
   let seq = Math.max(parseInt(form.dataset.seq, 10) || 0, kept.seq);
   const outbox = new Map(kept.reports.map((r) => [r.fields.seq, r]));
+  // The clips this browser played to their end on this page: a reload shows them played even
+  // when some of their reports reached the server and others wait (the server decides at Submit).
+  const playedHere = new Set(Array.isArray(kept.played) ? kept.played : []);
   const sending = new Set();
   const retryTimers = new Map();
   let submitting = false;
@@ -49,7 +52,8 @@
 
   function keep() {
     try {
-      sessionStorage.setItem(storageKey, JSON.stringify({ seq, reports: Array.from(outbox.values()) }));
+      const value = { seq, reports: Array.from(outbox.values()), played: Array.from(playedHere) };
+      sessionStorage.setItem(storageKey, JSON.stringify(value));
     } catch (error) {
       // Storage full or refused: the page still sends and retries; only a reload would lose it.
     }
@@ -221,10 +225,10 @@
       return total;
     }
 
-    // What the outbox still holds from before a reload shows as the participant left it.
-    waiting.forEach((entry) => {
-      if (entry.fields.event === "end") playedToEnd();
-    });
+    // What this browser did before a reload shows as the participant left it.
+    if (playedHere.has(letter) || waiting.some((entry) => entry.fields.event === "end")) {
+      playedToEnd();
+    }
     const lastSlider = waiting.filter((e) => e.fields.event === "slider").pop();
     if (lastSlider && lastSlider.fields.seq > (parseInt(clip.dataset.sliderSeq, 10) || 0)) {
       slider.value = lastSlider.fields.value;
@@ -263,6 +267,7 @@
       show("Clip " + letter + " is paused.", false); // paused by the page or by the participant
     });
     video.addEventListener("ended", () => {
+      playedHere.add(letter); // kept with the end's report, below
       report(url, {
         event: "end",
         play: playNumber,

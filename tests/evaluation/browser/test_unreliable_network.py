@@ -10,6 +10,7 @@ from playwright.sync_api import expect
 from evaluation.models import Participant, Rating, Response
 from tests.evaluation.browser.survey_steps import (
     LETTERS,
+    OUTBOX_SIZE,
     consent_and_start_with_mouse,
     open_survey,
     outbox_size,
@@ -186,9 +187,7 @@ def test_a_reload_in_the_middle_of_a_lossy_page_resends_what_was_lost(page, live
     value_a = rate_clip_with_mouse(page, "A", 0.8)
     wait_for_script(page, "() => document.getElementById('seq-A').value > 0")
     assert outbox_size(page) == 3  # A's start, end and slider: none reached the server
-    page.unroute(REPORTS)
-    page.route(REPORTS, lambda route: route.abort("connectionreset"))  # still lost ...
-    page.reload()
+    page.reload()  # still lost ...
     # ... the reloaded page shows what the participant did, from its outbox.
     expect(page.locator("#value-A")).to_have_text(f"Rating: {value_a}")
     expect(page.get_by_label("Clip A rating")).to_be_enabled()
@@ -197,6 +196,36 @@ def test_a_reload_in_the_middle_of_a_lossy_page_resends_what_was_lost(page, live
     for letter in "BCD":
         watch_clip_with_mouse(page, letter)
     values = {"A": value_a} | {x: rate_clip_with_mouse(page, x, 0.3) for x in "BCD"}
+    submit_and_wait(page)
+    expect(page.locator("#progress")).to_have_text("Phrase 2 / 3")
+    assert stored_scores(Participant.objects.get()) == {(1, x): v for x, v in values.items()}
+
+
+def test_a_reload_after_a_clips_end_arrived_but_its_start_did_not_shows_it_played(
+    page, live_server, survey
+):
+    """The server has the end of clip A's play but not its start (lost, still in the outbox): the
+    reloaded page still shows A played, and the start's retry lets the page be taken."""
+    open_survey(page, live_server, survey)
+    consent_and_start_with_mouse(page)
+
+    def lose_starts(route):
+        if "event=start" in (route.request.post_data or ""):
+            route.abort("connectionreset")
+        else:
+            route.continue_()
+
+    page.route(REPORTS, lose_starts)
+    watch_clip_with_mouse(page, "A")
+    wait_for_script(page, f"() => ({OUTBOX_SIZE})() === 1")  # only the start is left
+    page.reload()
+    expect(page.get_by_label("Clip A rating")).to_be_enabled()
+    page.unroute(REPORTS)
+    wait_for_empty_outbox(page)
+    values = {"A": rate_clip_with_mouse(page, "A", 0.7)}
+    for letter in "BCD":
+        watch_clip_with_mouse(page, letter)
+        values[letter] = rate_clip_with_mouse(page, letter, 0.3)
     submit_and_wait(page)
     expect(page.locator("#progress")).to_have_text("Phrase 2 / 3")
     assert stored_scores(Participant.objects.get()) == {(1, x): v for x, v in values.items()}

@@ -31,6 +31,7 @@ def test_it_renders_one_check_per_score(experiment):
         assert check.token not in check.mp4.name  # the stored name is not the browser's token
 
 
+@pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_participants_enrolled_afterwards_meet_every_check(experiment):
     run(experiment.slug, "--scores", "20", "80", "--render", "--duration-s", "0.2",
         "--size-px", "32")  # fmt: skip
