@@ -100,8 +100,14 @@ def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
         person = Participant.objects.order_by("-pk").first()
         people.append((page, network, person, {}))
     for position in range(1, 6):
-        for page, _, _, expected in people:
-            expect(page.locator("#progress")).to_have_text(f"Phrase {position} / 5")
+        for page, _, person, expected in people:
+            try:
+                expect(page.locator("#progress")).to_have_text(f"Phrase {position} / 5")
+            except AssertionError:  # the last page was refused: say why, with the server's record
+                raise AssertionError(
+                    f"page {position - 1} refused: {refusal_text(page)!r}; recorded: "
+                    f"{recorded_plays(person, position - 1)}"
+                ) from None
             assert not refusal_text(page), (position, refusal_text(page))
             watch_every_clip_with_mouse(page)
             rate_twice(page, rng)
@@ -112,6 +118,17 @@ def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
         assert stored_scores(person) == expected
         assert network.aborted > 0 and network.delayed > 0
         page.context.close()
+
+
+def recorded_plays(person, position) -> list[tuple]:
+    """``(clip, play, kind, seq, browser ms, covered s, arrived at)`` of every report the server
+    stored for the page, in the browser's order."""
+    view = person.page_views.get(position=position)
+    return [
+        (e.stimulus_id or f"check {e.attention_check_id}", e.play, e.kind, e.seq, e.client_ms,
+         e.covered_s, e.at.isoformat(timespec="milliseconds"))
+        for e in view.clip_events.order_by("seq")
+    ]  # fmt: skip
 
 
 def rate_a_to_c(page) -> dict[str, int]:
