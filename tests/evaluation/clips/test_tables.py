@@ -3,6 +3,7 @@ scripts write them, each built here."""
 
 import csv
 import io
+import re
 from pathlib import Path
 
 import pytest
@@ -106,3 +107,36 @@ def test_the_rules_and_the_reader_are_written_once():
     assert occurrences('"poster": ".png"', "'poster': '.png'") == ["evaluation/clips/rules.py"]
     assert occurrences("FRAME_TOLERANCE =") == ["evaluation/clips/rules.py"]
     assert occurrences("csv.reader", "csv.DictReader") == ["evaluation/clips/tables.py"]
+
+
+@pytest.mark.parametrize(
+    "data, problem",
+    [
+        (b"text\n", "p.csv: no phrases (a header row with a text column, then one row each)"),
+        (b"phrase\nHello.\n", "p.csv: line 1: missing column(s) text"),
+        (b"text,audio\nHello.,a.wav\n", "p.csv, line 2: give both audio and timings, or neither"),
+        (b"text;audio;timings\nHello.;;\n", "p.csv: line 1: columns separated by semicolons"),
+    ],
+    ids=["header-only", "no-text-column", "audio-alone", "semicolons"],
+)
+def test_the_text_phrase_table_is_read_by_the_same_reader(tmp_path, data, problem):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from evaluation.clips import intake
+
+    with pytest.raises(intake.JobError, match=re.escape(problem)):
+        intake.phrases_from_table(SimpleUploadedFile("p.csv", data), [], tmp_path)
+
+
+def test_the_text_phrase_table_gives_texts_and_recordings(tmp_path):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from evaluation.clips import intake
+
+    files = [SimpleUploadedFile("b.wav", b"RIFF"), SimpleUploadedFile("b.TextGrid", b"grid")]
+    table = SimpleUploadedFile(
+        "p.csv", "\ufefftext,audio,timings\r\nHello.,,\r\nBye.,b.wav,b.TextGrid\r\n".encode()
+    )
+    first, (text, audio, timings) = intake.phrases_from_table(table, files, tmp_path)
+    assert first == "Hello." and text == "Bye."
+    assert audio.read_bytes() == b"RIFF" and timings.read_bytes() == b"grid"
