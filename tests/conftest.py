@@ -29,7 +29,9 @@ def seed():
 def django_db_modify_db_settings(django_db_modify_db_settings_parallel_suffix, testrun_uid):
     """Test databases named for this run too (``test_test_gw0_<run>``), not only for the xdist
     worker: two runs at once in one checkout, or on one PostgreSQL server, used the same SQLite
-    file or database and broke each other ("disk I/O error", refused connections)."""
+    file or database and broke each other ("disk I/O error", refused connections). A run that is
+    killed leaves its database behind (``var/test-db.sqlite3_*``, or ``test_test_*`` on
+    PostgreSQL); a later run no longer reuses the name, so delete those by hand."""
     from pytest_django.fixtures import _set_suffix_to_test_databases
 
     _set_suffix_to_test_databases(suffix=testrun_uid[:8])
