@@ -105,6 +105,7 @@ class Experiment(models.Model):
     def completion_link(self, completion_code: str) -> str:
         return self.completion_url.replace("{code}", completion_code) if self.completion_url else ""
 
+    # The participation models are looked up by name (apps.get_model): they import this module.
     def has_responses(self) -> bool:
         return (
             apps.get_model("evaluation", "Response")
