@@ -2,7 +2,6 @@
 logged 400 before any view runs, and nothing is stored."""
 
 import logging
-import re
 import string
 
 import pytest
@@ -11,21 +10,14 @@ from django.conf import settings
 from django.test import Client
 
 from evaluation.models import Participant, Rating, Response
+from tests.evaluation import http_client
 from tests.evaluation.factories import ratings_post
+from tests.evaluation.http_client import csrf_token, request_lines
 
 
 @pytest.fixture
 def strict_client():
-    return Client(enforce_csrf_checks=True, raise_request_exception=False)
-
-
-def csrf_token(client, url) -> str:
-    page = client.get(url).content.decode()
-    return re.search(r'name="csrfmiddlewaretoken" value="([^"]+)"', page).group(1)
-
-
-def request_lines(caplog):
-    return [r.getMessage() for r in caplog.records if r.name == "evaluation.requests"]
+    return http_client.strict_client()
 
 
 def test_a_page_of_26_clips_fits_the_limits_by_a_wide_margin():

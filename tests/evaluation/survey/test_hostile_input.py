@@ -1,31 +1,22 @@
 """Hostile or broken requests get a clear 4xx, one log line with a request id, and no 500."""
 
 import logging
-import re
 
 import pytest
 
 from django.test import Client
 
 from evaluation.models import Participant, Response, Stimulus
+from tests.evaluation import http_client
 from tests.evaluation.factories import ratings_post
+from tests.evaluation.http_client import csrf_token, request_lines
 
 LETTERS = ["A", "B", "C", "D"]
 
 
 @pytest.fixture
 def strict_client():
-    """A browser-like client: CSRF checks on, server errors answered rather than raised."""
-    return Client(enforce_csrf_checks=True, raise_request_exception=False)
-
-
-def csrf_token(client, url) -> str:
-    page = client.get(url).content.decode()
-    return re.search(r'name="csrfmiddlewaretoken" value="([^"]+)"', page).group(1)
-
-
-def request_lines(caplog):
-    return [r.getMessage() for r in caplog.records if r.name == "evaluation.requests"]
+    return http_client.strict_client()
 
 
 def test_a_range_header_with_thousands_of_digits_is_416_not_500(client, experiment, caplog):
