@@ -125,9 +125,15 @@ def test_the_apps_render_task_goes_through_redis_to_a_worker_process(connection,
             jobs.extend(ids)
             assert len(ids) == 2 and all(ids)
 
+            ended = (TaskResultStatus.SUCCESSFUL, TaskResultStatus.FAILED)
+
             def finished():
+                # The task marks its job done before it returns and RQ records the task's end:
+                # wait for both, or the result can still read RUNNING.
                 assert worker.poll() is None, log.read_text()
-                return not ClipJob.objects.exclude(status__in=["done", "failed"]).exists()
+                if ClipJob.objects.exclude(status__in=["done", "failed"]).exists():
+                    return False
+                return all(task_backends["default"].get_result(i).status in ended for i in ids)
 
             wait_for(finished, timeout_s=240, every_s=0.5)
             assert not ClipJob.objects.filter(status="failed").exists(), (
