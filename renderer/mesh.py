@@ -28,11 +28,20 @@ than ``max_faces`` faces (:data:`MAX_FACES` by default), vertices that are not f
 indices past the last vertex; so does a bad ``up``, ``facing``, ``pivot`` or ``units``.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
+
+if TYPE_CHECKING:
+    import trimesh
+
+# trimesh (with SciPy and networkx) is imported by the functions that read a mesh: the survey
+# app's admin form imports this module's constants, and trimesh at the top cost every process
+# that starts Django about 1.1 s (``python -X importtime manage.py check``, 2026-12-23).
 
 FORMATS = {".glb": "glb", ".gltf": "gltf", ".obj": "obj", ".ply": "ply"}
 # Every face is lit per vertex on a software rasteriser: 300 000 faces render at a few frames
@@ -120,6 +129,8 @@ def _axis_vector(axis: str) -> np.ndarray:
 def _read_meshes(path: Path) -> list[trimesh.Trimesh]:
     """The file's triangle meshes with the scene's transforms applied, as trimesh read them.
     Raises MeshError for a file trimesh cannot read, or one with no triangle mesh in it."""
+    import trimesh
+
     try:
         # process=False: keep the vertices, normals and UVs exactly as the file has them.
         scene = trimesh.load_scene(path, file_type=FORMATS[path.suffix.lower()], process=False)
@@ -159,6 +170,8 @@ def _check(path: Path, meshes: list[trimesh.Trimesh], max_faces: int) -> None:
 def _renderable(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     """``mesh`` with a visual pyrender draws smoothly: face colours become vertex colours, and a
     texture image without UV coordinates gives way to its material's main colour."""
+    import trimesh
+
     visual = mesh.visual
     if visual.kind == "face":
         mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=visual.vertex_colors)

@@ -1,12 +1,22 @@
 """An experiment's exports and report, read from the database: the glue between the ORM
 (:meth:`Experiment.rating_rows`) and the plain modules evaluation.analysis.exports and evaluation.analysis.report.
-The views and the management commands both call these."""
+The views and the management commands both call these.
+
+The report's module (SciPy, statsmodels, Matplotlib) is imported when a report or an export is
+asked for, not when the URLs load: at the top it cost every process that starts Django (a
+gunicorn worker, a task worker, each manage.py command) about 1.9 s of its 5.2 s start
+(``python -X importtime manage.py check``, 2026-12-23)."""
+
+from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from evaluation.analysis import exports
-from evaluation.analysis import report as results
 from evaluation.models import Experiment
+
+if TYPE_CHECKING:
+    from evaluation.analysis.report import ResultsReport
 
 FORMATS = ("csv", "json", "mushra")
 
@@ -26,6 +36,8 @@ def export(experiment: Experiment, fmt: str, include_simulated: bool = False) ->
     """
     if fmt not in FORMATS:
         raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    from evaluation.analysis import report as results
+
     rows = experiment.rating_rows(include_simulated=include_simulated)
     ratings = results.ratings_from_rows(rows)
     settings = experiment.screening_settings()
@@ -51,9 +63,11 @@ def export(experiment: Experiment, fmt: str, include_simulated: bool = False) ->
     return Download(text, content_type, f"{experiment.slug}-{name}{suffix}.{extension}")
 
 
-def report(experiment: Experiment, figures: bool = True) -> results.ResultsReport:
+def report(experiment: Experiment, figures: bool = True) -> ResultsReport:
     """The results report of ``experiment`` over every participant, simulated ones included
     (the report says so)."""
+    from evaluation.analysis import report as results
+
     return results.build_report(
         experiment.rating_rows(include_simulated=True),
         experiment.screening_settings(),
