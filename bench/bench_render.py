@@ -174,16 +174,17 @@ def batch_child(corpus_dir: Path, models_dir: Path, out: Path) -> None:
     from renderer.batch import RenderJob, render_clips
     from stimuli.study import CONDITIONS, choose_phrases, condition_motions
     from synthesis.corpus.store import Corpus
-    from synthesis.learning.synthesize import load_named
-    from synthesis.words.embeddings import load_default
+    from synthesis.learning.synthesize import checkpoint_for
 
     phrases = choose_phrases(Corpus.open(corpus_dir))
-    vectors = load_default()
-    models = {m: load_named(m, models_dir) for m in sorted({m for _, _, m in CONDITIONS if m})}
+    checkpoints = {m: checkpoint_for(m, models_dir)[0] for _, _, m in CONDITIONS if m}
 
     def jobs():
         for index, utterance in enumerate(phrases):
-            for name, motion in condition_motions(utterance, models, vectors, index).items():
+            truth_path = out / utterance.id / "ground_truth.npz"
+            for name, motion in condition_motions(
+                utterance, index, checkpoints, truth_path
+            ).items():
                 yield RenderJob(
                     motion, out / utterance.id, stem=name, audio=utterance.audio_path, poster="rest"
                 )

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from stimuli import pipeline
 from stimuli.manifest import ManifestSpec, PhraseSpec, StimulusSpec, write_manifest
 from synthesis import paths
 
@@ -119,30 +120,49 @@ def choose_phrases(
     return [candidates[i] for i in sorted(picks)]
 
 
-def condition_motions(utterance, models: dict, vectors, index: int) -> dict:
-    """Motion at 25 fps for each condition, all with the ground truth's number of frames."""
+def clip_specs(utterance, index: int, checkpoints: dict, truth_path: Path) -> dict:
+    """``{condition: ClipSpec}`` of the ``index``-th phrase, as the app's clip jobs take them
+    (:class:`stimuli.pipeline.ClipSpec`, ``evaluation.clips.study``): the recording's motion at
+    25 fps, written to ``truth_path`` and read back, and each model of ``checkpoints``
+    (``{model name: checkpoint file}``) with the phrase's seed for the random-word control.
+
+    Every clip is the recording's length; the app's jobs take the length from the phrase's audio,
+    which the corpus makes the same to within a frame (``pipeline.fit_frames`` holds or cuts).
+    """
     from synthesis import FPS
-    from synthesis.learning.synthesize import synthesize_words
+    from synthesis.motion.files import save_motion
     from synthesis.motion.maths import resample
 
     truth = resample(utterance.motion, FPS)
-    duration_s = truth.n_frames / FPS
-    motions = {}
-    for name, _role, model_name in CONDITIONS:
-        if model_name is None:
-            motions[name] = truth
-            continue
-        model, is_control = models[model_name]
-        motion = synthesize_words(
-            utterance.words,
-            model,
-            vectors,
-            duration_s=duration_s,
-            random_words_seed=PHRASE_SEED + index if is_control else None,
+    save_motion(truth_path, truth)
+    common = dict(
+        timings=[[w.word, w.start_s, w.end_s] for w in utterance.words],
+        audio=utterance.audio_path,
+        n_frames=truth.n_frames,
+    )
+    return {
+        name: pipeline.ClipSpec(**common, motion_path=truth_path)
+        if model is None
+        else pipeline.ClipSpec(
+            **common,
+            model=model,
+            checkpoint=checkpoints[model],
+            random_words_seed=PHRASE_SEED + index,
         )
-        if motion.n_frames != truth.n_frames:
-            raise RuntimeError(f"{name}: {motion.n_frames} frames, ground truth {truth.n_frames}")
-        motions[name] = motion
+        for name, _role, model in CONDITIONS
+    }
+
+
+def condition_motions(utterance, index: int, checkpoints: dict, truth_path: Path) -> dict:
+    """Motion at 25 fps for each condition of the ``index``-th phrase, by the function the app's
+    clip jobs use (:func:`stimuli.pipeline.motion_for` over :func:`clip_specs`). Raises
+    StimuliError naming the phrase when a motion cannot be made."""
+    motions = {}
+    for name, spec in clip_specs(utterance, index, checkpoints, truth_path).items():
+        try:
+            motions[name] = pipeline.motion_for(spec)
+        except pipeline.ClipError as error:
+            raise StimuliError(f"{utterance.id}, {name}: {error}") from None
     return motions
 
 
@@ -178,25 +198,28 @@ def build(
     not render (the others are kept; no manifest or stamp is written, so the next run renders
     again).
 
-    The clips are rendered by :func:`renderer.batch.render_clips`, ``workers`` at a time, longest
-    first, each worker with its share of llvmpipe's threads (one each on two cores).
+    Each clip's motion is made as the app's clip jobs make it (:func:`condition_motions`, through
+    :func:`stimuli.pipeline.motion_for`), and rendered with the same call
+    (:func:`renderer.clip.render_clip`, the rest-pose poster) by
+    :func:`renderer.batch.render_clips`, ``workers`` at a time, longest first, each worker with
+    its share of llvmpipe's threads (one each on two cores): this command needs no database or
+    task worker, where the app schedules one task per clip.
     """
     from renderer.batch import RenderJob, render_clips
     from renderer.render import RenderSettings
     from synthesis.corpus.store import Corpus
-    from synthesis.learning.synthesize import checkpoint_for, load_named
+    from synthesis.learning.synthesize import checkpoint_for
     from synthesis.motion.files import save_motion
-    from synthesis.words.embeddings import load_default
 
     out = Path(out)
     render = render or RenderSettings()
     corpus = Corpus.open(corpus_dir)
     phrases = choose_phrases(corpus, n_phrases, min_s=min_s, max_s=max_s)
-    model_names = sorted({m for _, _, m in CONDITIONS if m})
+    checkpoints = {m: checkpoint_for(m, models_dir)[0] for _, _, m in CONDITIONS if m}
     stamp = {
         "version": STAMP_VERSION,
         "corpus": corpus.fingerprint(),
-        "models": {m: file_digest(checkpoint_for(m, models_dir)[0]) for m in model_names},
+        "models": {m: file_digest(path) for m, path in sorted(checkpoints.items())},
         "phrases": [u.id for u in phrases],
     }
     # Only settings that differ from the defaults, so the study's stamp stays as it always was.
@@ -217,16 +240,14 @@ def build(
     )
     out.mkdir(parents=True, exist_ok=True)
     stamp_path.unlink(missing_ok=True)
-    vectors = load_default()
-    models = {m: load_named(m, models_dir) for m in model_names}
     jobs, phrase_specs = [], []
     for index, utterance in enumerate(phrases):
         folder = out / utterance.id
         folder.mkdir(exist_ok=True)
         stimuli = []
-        for name, motion in condition_motions(utterance, models, vectors, index).items():
-            motion_path = folder / f"{name}.npz"
-            save_motion(motion_path, motion)
+        truth_path = folder / f"{CONDITIONS[0][0]}.npz"
+        for name, motion in condition_motions(utterance, index, checkpoints, truth_path).items():
+            save_motion(folder / f"{name}.npz", motion)
             # The same rest-pose poster for every clip: a first frame would show each pose.
             jobs.append(
                 RenderJob(

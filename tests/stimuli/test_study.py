@@ -10,7 +10,16 @@ import pytest
 from django.core.management import call_command
 
 from stimuli.cli import cli
-from stimuli.study import CONDITIONS, STUDY_SLUG, StimuliError, build, choose_phrases
+from stimuli.pipeline import ClipSpec, motion_for
+from stimuli.study import (
+    CONDITIONS,
+    STUDY_SLUG,
+    StimuliError,
+    build,
+    choose_phrases,
+    condition_motions,
+    definition,
+)
 
 # The tiny corpus's test split: two utterances of 2.45 s and 2.92 s (seed 0, 20 utterances).
 TINY_PHRASES = dict(n_phrases=2, min_s=2.0, max_s=3.5)
@@ -85,6 +94,30 @@ def test_the_command_line_says_when_the_corpus_has_too_few_phrases(
     assert cli([*argv, "--out", str(tmp_path / "stimuli")]) == 2
     assert capsys.readouterr().err.startswith("error: the test split has ")
     assert not (tmp_path / "stimuli").exists()
+
+
+@pytest.mark.slow  # its tiny_models fixture trains two models
+def test_the_command_makes_each_motion_as_the_apps_clip_jobs_do(tiny_corpus, tiny_models, tmp_path):
+    """``python -m stimuli study`` and the app's tasks (which take :func:`definition`) make every
+    condition's motion from the same inputs by the same function: the same frames."""
+    import numpy as np
+
+    study = definition(tiny_corpus.root, tiny_models, tmp_path / "app", **TINY_PHRASES)
+    utterances = choose_phrases(tiny_corpus, 2, min_s=2.0, max_s=3.5)
+    checkpoints = {m: tiny_models / name for _, _, m, name in study.conditions if m}
+    for index, (utterance, phrase) in enumerate(zip(utterances, study.phrases, strict=True)):
+        motions = condition_motions(utterance, index, checkpoints, tmp_path / f"{index}.npz")
+        for name, _role, model, checkpoint in study.conditions:
+            as_the_app = ClipSpec(  # the fields a study ClipJob carries to its worker
+                timings=phrase.timings,
+                audio=phrase.audio,
+                n_frames=motions[name].n_frames,
+                model=model,
+                checkpoint=tiny_models / checkpoint if model else None,
+                random_words_seed=phrase.random_words_seed,
+                motion_path=None if model else phrase.motion,
+            )
+            assert np.array_equal(motion_for(as_the_app).data, motions[name].data), name
 
 
 @pytest.mark.slow
