@@ -9,6 +9,7 @@ BENCHMARKS = (
     "bench.bench_render",
     "bench.bench_contexts",
     "bench.bench_ratelimit",
+    "bench.bench_play_timing",
 )
 
 for name in BENCHMARKS:
