@@ -172,7 +172,7 @@ class ClipTimer:
 def batch_child(corpus_dir: Path, models_dir: Path, out: Path) -> None:
     """This tree's study: synthesis (as ``stimuli.study`` has it) feeding render_clips."""
     from renderer.batch import RenderJob, render_clips
-    from stimuli.study import CONDITIONS, choose_phrases, condition_motions
+    from stimuli.study import CONDITIONS, RECORDING, choose_phrases, condition_motions
     from synthesis.corpus.store import Corpus
     from synthesis.learning.synthesize import checkpoint_for
 
@@ -181,7 +181,7 @@ def batch_child(corpus_dir: Path, models_dir: Path, out: Path) -> None:
 
     def jobs():
         for index, utterance in enumerate(phrases):
-            truth_path = out / utterance.id / "ground_truth.npz"
+            truth_path = out / utterance.id / f"{RECORDING}.npz"
             for name, motion in condition_motions(
                 utterance, index, checkpoints, truth_path
             ).items():

@@ -41,6 +41,7 @@ CONDITIONS = (
     ("random_rnn", "system", "rnn_random_words"),
     ("encoder_decoder", "system", "encdec"),
 )
+RECORDING = next(name for name, _role, model in CONDITIONS if model is None)  # "ground_truth"
 N_PHRASES = 9
 MIN_S, MAX_S = 5.0, 9.0
 PHRASE_SEED = 2017
@@ -245,9 +246,10 @@ def build(
         folder = out / utterance.id
         folder.mkdir(exist_ok=True)
         stimuli = []
-        truth_path = folder / f"{CONDITIONS[0][0]}.npz"
+        truth_path = folder / f"{RECORDING}.npz"  # written by clip_specs
         for name, motion in condition_motions(utterance, index, checkpoints, truth_path).items():
-            save_motion(folder / f"{name}.npz", motion)
+            if name != RECORDING:
+                save_motion(folder / f"{name}.npz", motion)
             # The same rest-pose poster for every clip: a first frame would show each pose.
             jobs.append(
                 RenderJob(
