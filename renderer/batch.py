@@ -11,13 +11,20 @@ loads). ``python -m bench.bench_render --batch-workers`` measured the defaults
 
 A job that fails (bad audio, an encoder that dies) is reported with its error and leaves no
 file behind (see :func:`renderer.clip.render_clip`); the other jobs go on. A worker process that
-dies outright (killed, out of memory) fails the jobs it had not finished, each with that error.
+dies outright (killed, out of memory, a crash in the OpenGL driver) breaks the whole pool, and
+every job not yet finished in it with it, so those jobs run once more, each alone in a fresh
+worker process: only a job whose own worker dies again is reported failed, with the worker's
+exit status (a CI run of 2026-12-23 lost 10 of 12 clips to one such death, not reproduced in
+nine runs since).
 """
 
+import logging
 import os
+import signal
 import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -25,6 +32,8 @@ from pathlib import Path
 from renderer.clip import RenderedClip
 from renderer.render import RenderSettings
 from renderer.video import FORMATS
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -89,6 +98,44 @@ def _run(job: RenderJob) -> tuple[RenderedClip | None, str | None, float]:
         return None, f"{type(error).__name__}: {error}", time.perf_counter() - start
 
 
+def _run_and_send(job: RenderJob, llvmpipe_threads: int, connection) -> None:
+    """The body of a one-job worker process: render, and send the outcome back."""
+    _init_worker(llvmpipe_threads)
+    connection.send(_run(job))
+    connection.close()
+
+
+def _exit_status(exitcode: int | None) -> str:
+    if exitcode is not None and exitcode < 0:
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exit code {exitcode}"
+
+
+def _run_alone(
+    job: RenderJob, llvmpipe_threads: int
+) -> tuple[RenderedClip | None, str | None, float]:
+    """Render one job in a worker process of its own, so that its death takes no other job with
+    it and its exit status is known (a process pool tells neither)."""
+    context = get_context("spawn")
+    receive, send = context.Pipe(duplex=False)
+    process = context.Process(target=_run_and_send, args=(job, llvmpipe_threads, send))
+    process.start()
+    send.close()  # only the child holds the sending end: its death ends recv() with EOFError
+    try:
+        outcome = receive.recv()
+    except EOFError:
+        outcome = None
+    finally:
+        receive.close()
+        process.join()
+    if outcome is None:
+        return None, f"WorkerDied: its worker process died ({_exit_status(process.exitcode)})", 0.0
+    return outcome
+
+
 def render_clips(
     jobs: Iterable[RenderJob],
     *,
@@ -103,7 +150,8 @@ def render_clips(
 
     ``llvmpipe_threads`` is each worker's rasteriser thread count (default: the cores shared
     among the workers, at least 1). ``progress(done, total, result)`` is called in this process
-    as each job ends, once every job has been started. Returns one
+    as each job ends, once every job has been started. Jobs lost with a worker that died run
+    once more, each in a worker process of its own, after the others. Returns one
     :class:`ClipResult` per job, in the order of ``jobs``; it raises only for bad arguments
     (ValueError) or an error raised by the ``jobs`` iterable itself, never for a failing job.
     """
@@ -121,6 +169,16 @@ def render_clips(
         indexed = enumerate(jobs)
     started: dict[int, RenderJob] = {}
     results: dict[int, ClipResult] = {}
+    orphaned: list[int] = []  # jobs lost with a pool that broke: they run again, each alone
+    done = 0
+
+    def finish(index: int, clip, error, seconds) -> None:
+        nonlocal done
+        done += 1
+        results[index] = ClipResult(started[index], clip, error, seconds)
+        if progress is not None:
+            progress(done, len(started), results[index])
+
     pool = ProcessPoolExecutor(
         workers,
         mp_context=get_context("spawn"),
@@ -130,16 +188,25 @@ def render_clips(
     with pool:
         futures = {}
         for index, job in indexed:
-            futures[pool.submit(_run, job)] = index
             started[index] = job
-        for done, future in enumerate(as_completed(futures), start=1):
+            try:
+                futures[pool.submit(_run, job)] = index
+            except BrokenProcessPool:  # a worker died while the jobs were still coming
+                orphaned.append(index)
+        for future in as_completed(futures):
             index = futures[future]
             try:
-                clip, error, seconds = future.result()
-            except Exception as died:  # the worker process died (BrokenProcessPool)
-                # Not "as error": Python unbinds that name when the except block ends.
-                clip, error, seconds = None, f"{type(died).__name__}: {died}", 0.0
-            results[index] = ClipResult(started[index], clip, error, seconds)
-            if progress is not None:
-                progress(done, len(started), results[index])
+                finish(index, *future.result())
+            except BrokenProcessPool:
+                orphaned.append(index)
+    if orphaned:
+        log.warning(
+            "a render worker died and took %d unfinished clips with its pool; each runs again "
+            "in a worker of its own",
+            len(orphaned),
+        )
+        with ThreadPoolExecutor(workers) as threads:
+            again = {threads.submit(_run_alone, started[i], llvmpipe_threads): i for i in orphaned}
+            for future in as_completed(again):
+                finish(again[future], *future.result())
     return [results[i] for i in range(len(started))]

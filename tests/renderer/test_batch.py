@@ -1,5 +1,7 @@
 """Batches of clips across worker processes: every job rendered, a failing job reported."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -76,6 +78,37 @@ class _KillsItsWorker:
         return (os._exit, (3,))
 
 
-def test_a_job_whose_worker_dies_is_reported_as_failed(tmp_path):
+class _KillsItsWorkerFirst(_KillsItsWorker):
+    n_frames = 1000  # the longest job of a list, so it starts first and the others wait behind it
+
+
+def test_a_job_whose_worker_dies_is_reported_as_failed_with_its_exit_status(tmp_path):
     results = render_clips([RenderJob(_KillsItsWorker(), tmp_path, settings=SMALL)], workers=1)
-    assert not results[0].ok and results[0].error.startswith("BrokenProcessPool")
+    assert not results[0].ok
+    assert results[0].error == "WorkerDied: its worker process died (exit code 3)"
+
+
+@pytest.mark.slow
+def test_a_dying_worker_takes_no_other_clip_with_it(tmp_path, caplog):
+    # The killer and the clips pending behind it share a pool, which breaks when it dies: they
+    # run again each in a worker of its own, and only the killer fails.
+    jobs = [RenderJob(yaw(n, 10), tmp_path, stem=f"c{n}", settings=SMALL) for n in (4, 5, 6)]
+    jobs.insert(1, RenderJob(_KillsItsWorkerFirst(), tmp_path, stem="killer", settings=SMALL))
+    seen = []
+    results = render_clips(jobs, workers=1, progress=lambda d, t, r: seen.append((d, t)))
+    assert [r.ok for r in results] == [True, False, True, True]
+    assert [r.clip.n_frames for r in results if r.ok] == [4, 5, 6]
+    assert results[1].error.endswith("(exit code 3)")
+    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert "a render worker died" in caplog.text
+
+
+@pytest.mark.slow
+def test_a_job_from_a_generator_after_its_pool_broke_still_renders(tmp_path):
+    def jobs():
+        yield RenderJob(_KillsItsWorker(), tmp_path, stem="killer", settings=SMALL)
+        time.sleep(3)  # long enough for the pool to see its worker die
+        yield RenderJob(yaw(5, 10), tmp_path, stem="after", settings=SMALL)
+
+    results = render_clips(jobs(), workers=1)
+    assert [r.ok for r in results] == [False, True]
