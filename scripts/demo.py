@@ -365,7 +365,7 @@ def main(argv=None) -> int:
     link = ensure_experiment(study)
     ensure_simulated(STUDY_SLUG, simulated)
     if simulated:
-        say(f"report: http://{ADDRESS}/staff/experiments/{STUDY_SLUG}/report/")
+        say(f"report: http://{ADDRESS}/staff/experiments/{STUDY_SLUG}/report/?simulated=1")
     say(f"ready in {time.monotonic() - started:.0f} s")
     return serve(link, procedural)
 

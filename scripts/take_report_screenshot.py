@@ -29,7 +29,7 @@ def take_report_screenshot(
         page.get_by_label("Password").fill(password)
         page.get_by_role("button", name="Log in").click()
         page.wait_for_url(f"{base_url}/admin/")
-        page.goto(f"{base_url}/staff/experiments/{slug}/report/")
+        page.goto(f"{base_url}/staff/experiments/{slug}/report/?simulated=1")  # the demo's data
         page.locator("#figures svg").first.wait_for()
         page.screenshot(path=str(out), full_page=False)
         browser.close()

@@ -8,12 +8,14 @@ or a phrase key someone typed) would run as a formula when the CSV is opened in 
 the CSV writers prefix it with ``'`` (OWASP's advice on CSV injection). Numbers are written as
 numbers and never prefixed, so a negative number stays a number. The JSON export is not altered.
 
-**webMUSHRA's layout** is that of webMUSHRA's ``service/write.php``: ``session_test_id``, the
-participant fields, then ``trial_id, rating_stimulus, rating_score, rating_time, rating_comment``.
-Here the participant field is ``participant_id`` (the participant's code), a trial is a phrase,
-the reference condition's stimulus is named ``reference`` (the name webMUSHRA gives the hidden
-reference and pymushra looks for), other conditions by their name, and ``rating_time`` is the time
-on the page in milliseconds (webMUSHRA's unit); ``rating_comment`` is empty.
+**webMUSHRA's layout** is that of webMUSHRA's ``service/write.php``, as current webMUSHRA
+writes it: ``session_test_id``, the participant fields, then ``session_uuid, trial_id,
+rating_stimulus, rating_score, rating_time, rating_comment``. Here the participant field is
+``participant_id`` and ``session_uuid`` is the participant's code as well (one session per
+participant), so a script that groups by either finds one participant; a trial is a phrase, the
+reference condition's stimulus is named ``reference`` (the name webMUSHRA gives the hidden
+reference and pymushra looks for), other conditions by their name, and ``rating_time`` is the
+time on the page in milliseconds (webMUSHRA's unit); ``rating_comment`` is empty.
 """
 
 import csv
@@ -24,13 +26,13 @@ from collections.abc import Hashable, Mapping, Sequence
 FORMULA_STARTS = ("=", "+", "-", "@")
 
 LONG_COLUMNS = [
-    "experiment", "participant", "simulated", "prolific_pid", "study_id", "session_id",
+    "experiment", "participant", "simulated", "completed", "prolific_pid", "study_id", "session_id",
     "phrase", "condition", "role", "letter", "position", "score", "play_count",
     "seconds_played", "time_on_page_s", "submitted_at", "excluded", "excluded_by",
     "attention_check",
 ]  # fmt: skip
 MUSHRA_COLUMNS = [
-    "session_test_id", "participant_id", "trial_id", "rating_stimulus", "rating_score",
+    "session_test_id", "participant_id", "session_uuid", "trial_id", "rating_stimulus", "rating_score",
     "rating_time", "rating_comment",
 ]  # fmt: skip
 
@@ -80,6 +82,7 @@ def to_mushra_csv(rows: Sequence[Mapping]) -> str:
     lines = (
         [
             row["experiment"],
+            row["participant"],
             row["participant"],
             row["phrase"],
             "reference" if row["role"] == "reference" else row["condition"],

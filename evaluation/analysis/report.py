@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from evaluation.analysis import plots, screening
+from evaluation.analysis.population import Population
 from evaluation.analysis.statistics import Ratings, Report, report, sample_caption
 
 MIN_PARTICIPANTS = 2
@@ -174,6 +175,8 @@ class ResultsReport:
     figures: list[Figure] = field(default_factory=list)
     notices: list[str] = field(default_factory=list)
     attention: dict[Hashable, str] = field(default_factory=dict)  # participant -> answers
+    population: str = ""  # who the report covers, in words (Population.describe)
+    left_out: str = ""  # who rated but is outside the population, in words ("" for no one)
 
     @property
     def n_kept(self) -> int:
@@ -209,16 +212,21 @@ def build_report(
     settings: ScreeningSettings,
     figures: bool = True,
     attention_rows: Sequence[Mapping] = (),
+    population: Population | None = None,
+    left_out: str = "",
 ) -> ResultsReport:
     """The whole report over ``rows`` and the attention checks' ``attention_rows`` (see
-    :func:`attention_outcome` and the module docstring)."""
+    :func:`attention_outcome` and the module docstring). ``population`` is who the rows were
+    chosen from (:class:`Population`), said in every caption; ``left_out`` says who rated and is
+    not among them."""
     ratings = ratings_from_rows(rows)
     simulated = {row["participant"] for row in rows if row.get("simulated")}
     attention = attention_outcome(attention_rows, settings.attention_tolerance)
     found, notes = exclusions(ratings, settings, attention)
     excluded = excluded_by(found)
     kept = ratings.without(excluded)
-    note = _data_note(len(simulated), len(ratings.participants))
+    who = population.describe() if population is not None else ""
+    note = "; ".join(x for x in (who, _data_note(len(simulated), len(ratings.participants))) if x)
     notices = []
     if simulated:
         notices.append(
@@ -262,6 +270,8 @@ def build_report(
         figures=drawn,
         notices=notices,
         attention=attention.summary,
+        population=who,
+        left_out=left_out,
     )
 
 
@@ -328,6 +338,10 @@ def _clean(value):
 def format_text(results: ResultsReport) -> str:
     """The report as plain text for a terminal (``manage.py report``)."""
     lines = [f"NOTICE: {notice}" for notice in results.notices]
+    if results.population:
+        lines.append(f"Participants: {results.population}")
+    if results.left_out:
+        lines.append(f"  left out: {results.left_out}")
     lines.append(f"Screening: {'; '.join(results.rules) or 'no rules switched on'}")
     lines += [f"  note: {note}" for note in results.screening_notes]
     for participant, reasons in results.excluded.items():

@@ -12,8 +12,12 @@ from django.db.models import Q
 from django.urls import reverse
 from django.utils import timezone
 
+from evaluation.analysis.population import Population
 from evaluation.models import ordering
 from stimuli.scales import SCALES, ScoreBand, bands_for
+
+# Everyone who has rated anything: the default of the row methods, for code that filters itself.
+EVERYONE = Population(simulated=True, in_progress=True)
 
 
 class Experiment(models.Model):
@@ -138,14 +142,23 @@ class Experiment(models.Model):
             exclude_attention_failures=self.screen_attention,
         )
 
-    def attention_rows(self, include_simulated: bool = True) -> list[dict]:
-        """Every stored answer to an attention check: participant code, page position, the
-        instructed score and the answer, ordered like :meth:`rating_rows`."""
+    def participants_in(self, population: Population):
+        """This experiment's participants that ``population`` covers
+        (:class:`evaluation.analysis.population.Population`)."""
+        participants = self.participants.all()
+        if not population.simulated:
+            participants = participants.filter(simulated=False)
+        if not population.in_progress:
+            participants = participants.filter(completed_at__isnull=False)
+        return participants
+
+    def attention_rows(self, population: Population = EVERYONE) -> list[dict]:
+        """Every stored answer to an attention check of the participants ``population`` covers
+        (all of them by default): participant code, page position, the instructed score and
+        the answer, ordered like :meth:`rating_rows`."""
         answers = apps.get_model("evaluation", "AttentionAnswer").objects.filter(
-            response__participant__experiment=self
+            response__participant__in=self.participants_in(population)
         )
-        if not include_simulated:
-            answers = answers.filter(response__participant__simulated=False)
         answers = answers.select_related("response__participant", "attention_check").order_by(
             "response__participant__consented_at", "response__participant_id", "response__position"
         )
@@ -159,18 +172,17 @@ class Experiment(models.Model):
             for answer in answers
         ]
 
-    def rating_rows(self, include_simulated: bool = True) -> list[dict]:
-        """Every rating of this experiment as a plain dict (the input of evaluation.analysis.report and
-        evaluation.analysis.exports), ordered by participant, page position and condition.
+    def rating_rows(self, population: Population = EVERYONE) -> list[dict]:
+        """Every rating of the participants ``population`` covers (all of them by default) as a
+        plain dict (the input of evaluation.analysis.report and evaluation.analysis.exports),
+        ordered by participant, page position and condition.
 
         The letter is the one the participant saw, recomputed from their clip order as
         :meth:`Participant.clips_at` draws it; times are ISO 8601 in UTC.
         """
         ratings = apps.get_model("evaluation", "Rating").objects.filter(
-            response__participant__experiment=self
+            response__participant__in=self.participants_in(population)
         )
-        if not include_simulated:
-            ratings = ratings.filter(response__participant__simulated=False)
         ratings = ratings.select_related(
             "response__participant", "response__phrase", "stimulus__condition"
         ).order_by(
@@ -203,6 +215,7 @@ class Experiment(models.Model):
                     "experiment": self.slug,
                     "participant": participant.code,
                     "simulated": participant.simulated,
+                    "completed": participant.completed_at is not None,
                     "prolific_pid": participant.prolific_pid,
                     "study_id": participant.study_id,
                     "session_id": participant.session_id,

@@ -233,11 +233,14 @@ def watch_and_rate(participant, position=1, scores=None, plays=1, shown_s_ago=12
 FINISHING_MEANS = {"ground_truth": 70, "rnn": 55, "random_rnn": 45, "encoder_decoder": 35}
 
 
-def finish_participants(client, experiment, n, seed=0, low_reference=0, ids=None) -> list:
-    """``n`` participants of ``experiment`` who take every page through the survey's own submit
-    view, scoring each clip ``FINISHING_MEANS[condition]`` plus seeded noise (SD 10); the first
-    ``low_reference`` score the ground truth 45 points lower. ``ids(i)`` gives participant i's
-    Prolific ids (default ``PID<i>``, ``STUDY``, ``S<i>``)."""
+def finish_participants(
+    client, experiment, n, seed=0, low_reference=0, ids=None, pages=None
+) -> list:
+    """``n`` participants of ``experiment`` who take every page (or the first ``pages``, and are
+    then still taking the survey) through the survey's own submit view, scoring each clip
+    ``FINISHING_MEANS[condition]`` plus seeded noise (SD 10); the first ``low_reference`` score
+    the ground truth 45 points lower. ``ids(i)`` gives participant i's Prolific ids (default
+    ``PID<i>``, ``STUDY``, ``S<i>``)."""
     import numpy as np
 
     from evaluation.models import Participant
@@ -249,7 +252,7 @@ def finish_participants(client, experiment, n, seed=0, low_reference=0, ids=None
         person = Participant.enrol(experiment, ids(i), "pytest")
         person.instructions_read_at = timezone.now()
         person.save()
-        for position in range(1, person.page_count + 1):
+        for position in range(1, (pages or person.page_count) + 1):
             scores = []
             for _, stimulus in person.clips_at(position):
                 if not isinstance(stimulus, Stimulus):  # an attention check
@@ -264,6 +267,6 @@ def finish_participants(client, experiment, n, seed=0, low_reference=0, ids=None
             response = client.post(f"/p/{person.code}/page/{position}/", post)
             assert response.status_code == 302, response.content
         person.refresh_from_db()
-        assert person.is_complete
+        assert person.is_complete == (pages is None)
         people.append(person)
     return people

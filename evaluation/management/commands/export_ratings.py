@@ -1,4 +1,5 @@
-"""``manage.py export_ratings SLUG [--format csv|json|mushra] [--out FILE] [--include-simulated]``."""
+"""``manage.py export_ratings SLUG [--format csv|json|mushra] [--out FILE] [--simulated]
+[--in-progress]``."""
 
 from pathlib import Path
 
@@ -11,8 +12,9 @@ from evaluation.results import downloads
 class Command(BaseCommand):
     help = (
         "Write every rating of an experiment as long CSV, JSON or webMUSHRA's mushra.csv, with "
-        "who the experiment's screening excludes. Simulated participants are left out unless "
-        "--include-simulated."
+        "who the experiment's screening excludes. It covers people who completed the survey, as "
+        "the report does; --simulated and --in-progress add simulated participants and people "
+        "still taking the survey."
     )
 
     def add_arguments(self, parser):
@@ -21,19 +23,16 @@ class Command(BaseCommand):
             "--format", choices=downloads.FORMATS, default="csv", help="output format (default csv)"
         )
         parser.add_argument("--out", type=Path, help="file to write (default: standard output)")
-        parser.add_argument(
-            "--include-simulated",
-            action="store_true",
-            help="also export simulated participants (marked in the simulated column)",
-        )
+        downloads.add_population_arguments(parser)
 
     def handle(self, *args, **options):
         experiment = Experiment.objects.filter(slug=options["slug"]).first()
         if experiment is None:
             raise CommandError(f"no experiment with slug {options['slug']!r}")
-        download = downloads.export(experiment, options["format"], options["include_simulated"])
+        population = downloads.population_of(options)
+        download = downloads.export(experiment, options["format"], population)
         if options["out"] is None:
             self.stdout.write(download.text, ending="")
         else:
             options["out"].write_text(download.text, encoding="utf-8")
-            self.stderr.write(f"Wrote {options['out']}")
+            self.stderr.write(f"Wrote {options['out']}: {population.describe()}")

@@ -1,4 +1,5 @@
-"""``manage.py report SLUG [--json]``: the experiment's results report in the terminal."""
+"""``manage.py report SLUG [--json] [--simulated] [--in-progress]``: the experiment's results
+report in the terminal, over the participants the report page covers by default."""
 
 import json
 
@@ -18,12 +19,15 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("slug", help="the experiment's slug")
         parser.add_argument("--json", action="store_true", help="print the report as JSON")
+        downloads.add_population_arguments(parser)
 
     def handle(self, *args, **options):
         experiment = Experiment.objects.filter(slug=options["slug"]).first()
         if experiment is None:
             raise CommandError(f"no experiment with slug {options['slug']!r}")
-        report = downloads.report(experiment, figures=False)
+        report = downloads.report(
+            experiment, figures=False, population=downloads.population_of(options)
+        )
         if options["json"]:
             data = {"experiment": experiment.slug} | results.to_dict(report)
             self.stdout.write(json.dumps(data, indent=2))

@@ -12,11 +12,13 @@ from scipy import stats
 from django.core.management import call_command
 
 from evaluation.analysis import exports
+from evaluation.analysis.population import Population
 from evaluation.models import Participant
 from evaluation.results import downloads
 from tests.evaluation.factories import finish_participants
 
 TOLERANCE = 1e-9
+SIMULATED = Population(simulated=True)
 
 
 @pytest.fixture
@@ -114,13 +116,53 @@ def test_every_column_is_there_with_the_letter_the_participant_saw(finished):
 def test_simulated_participants_are_left_out_unless_asked_for(finished):
     call_command("simulate_participants", finished.slug, "--n", "3", stdout=io.StringIO())
     without = read_csv(downloads.export(finished, "csv").text)
-    with_simulated = read_csv(downloads.export(finished, "csv", include_simulated=True).text)
+    with_simulated = read_csv(downloads.export(finished, "csv", SIMULATED).text)
     assert len(without) == 72 and len(with_simulated) == 72 + 3 * 12
     assert sum(r["simulated"] == "True" for r in with_simulated) == 3 * 12
     assert {r["simulated"] for r in without} == {"False"}
-    assert downloads.export(finished, "csv", include_simulated=True).filename.endswith(
+    assert downloads.export(finished, "csv", SIMULATED).filename.endswith(
         "-ratings-with-simulated.csv"
     )
+
+
+POPULATIONS = [Population(simulated=s, in_progress=p) for s in (False, True) for p in (False, True)]
+
+
+@pytest.fixture
+def mixed(client, finished):
+    """The six who finished, two simulated participants and one person still on page 2 of 3."""
+    call_command("simulate_participants", finished.slug, "--n", "2", stdout=io.StringIO())
+    finish_participants(
+        client, finished, 1, seed=9, pages=1,
+        ids=lambda i: {"prolific_pid": "HALFWAY", "study_id": "STUDY", "session_id": "H"},
+    )  # fmt: skip
+    return finished
+
+
+@pytest.mark.parametrize("population", POPULATIONS, ids=lambda p: p.suffix() or "default")
+def test_the_report_and_every_export_cover_the_same_participants(mixed, population):
+    report = downloads.report(mixed, figures=False, population=population)
+    expected = 6 + 2 * population.simulated + population.in_progress
+    assert report.n_participants == expected
+    assert report.population == population.describe()
+    assert population.describe() in report.caption_before
+    rows = read_csv(downloads.export(mixed, "csv", population).text)
+    assert len({r["participant"] for r in rows}) == expected
+    assert ("HALFWAY" in {r["prolific_pid"] for r in rows}) == population.in_progress
+    assert {r["completed"] for r in rows} == {"True"} | (
+        {"False"} if population.in_progress else set()
+    )
+    assert_matches(rows, report.before)
+    data = json.loads(downloads.export(mixed, "json", population).text)
+    assert [r["participant"] for r in data["ratings"]] == [r["participant"] for r in rows]
+    assert data["experiment"]["population"] == population.describe()
+    mushra = read_csv(downloads.export(mixed, "mushra", population).text)
+    assert [(r["session_uuid"], r["rating_score"]) for r in mushra] == [
+        (r["participant"], r["score"]) for r in rows
+    ]
+    left_out = (not population.simulated, not population.in_progress)
+    assert ("2 simulated participants" in report.left_out) == left_out[0]
+    assert ("1 person still taking the survey" in report.left_out) == left_out[1]
 
 
 def test_the_json_export_holds_the_same_ratings(finished):
@@ -133,11 +175,17 @@ def test_the_json_export_holds_the_same_ratings(finished):
 
 def test_the_mushra_csv_has_webmushras_header_and_names_the_reference(finished):
     text = downloads.export(finished, "mushra").text
+    # current webMUSHRA's service/write.php: session_test_id, the participant fields (here one),
+    # session_uuid, then the trial's columns
     assert text.splitlines()[0] == (
-        "session_test_id,participant_id,trial_id,rating_stimulus,rating_score,rating_time,"
-        "rating_comment"
+        "session_test_id,participant_id,session_uuid,trial_id,rating_stimulus,rating_score,"
+        "rating_time,rating_comment"
     )
     rows = read_csv(text)
+    codes = set(Participant.objects.values_list("code", flat=True))
+    assert {r["session_uuid"] for r in rows} == codes
+    assert all(r["session_uuid"] == r["participant_id"] for r in rows)
+    assert {r["session_test_id"] for r in rows} == {finished.slug}
     assert {r["rating_stimulus"] for r in rows} == {
         "reference", "rnn", "random_rnn", "encoder_decoder",
     }  # fmt: skip

@@ -26,6 +26,10 @@ def test_an_admin_reads_the_report_changes_the_screening_and_downloads_the_csv(
     page.get_by_role("button", name="Log in").click()
     page.goto(f"{live_server.url}/admin/evaluation/experiment/{survey.pk}/change/")
     page.get_by_role("link", name="Report", exact=True).click()
+    # By default the report covers people who completed the survey: here no one.
+    expect(page.get_by_text("Left out: 10 simulated participants")).to_be_visible()
+    page.get_by_label("simulated participants", exact=True).check()
+    page.get_by_role("button", name="Show").click()
 
     expect(page.get_by_text("10 of 10 participants are SIMULATED")).to_be_visible()
     expect(page.get_by_role("heading", name="Per condition")).to_be_visible()
@@ -46,9 +50,8 @@ def test_an_admin_reads_the_report_changes_the_screening_and_downloads_the_csv(
     expect(page.get_by_role("heading", name="After screening")).to_be_visible()
     excluded = set(page.locator("#excluded tbody code").all_inner_texts())
 
-    page.get_by_label("include simulated participants").check()
-    with page.expect_download() as info:
-        page.get_by_role("button", name="Ratings (CSV)").click()
+    with page.expect_download() as info:  # the downloads cover the report's participants
+        page.get_by_role("link", name="Ratings (CSV)").click()
     download = info.value
     assert download.suggested_filename == "head-motion-test-ratings-with-simulated.csv"
     rows = list(csv.DictReader(io.StringIO(Path(download.path()).read_text())))

@@ -59,3 +59,44 @@ def test_a_bad_slug_or_format_gets_404(client, staff, finished):
     client.force_login(staff)
     assert client.get("/staff/experiments/no-such-thing/ratings.csv").status_code == 404
     assert client.get(url(finished, "xlsx")).status_code == 404
+
+
+def test_people_still_taking_the_survey_come_only_when_asked_for(client, staff, finished):
+    halfway = {"prolific_pid": "HALFWAY", "study_id": "STUDY", "session_id": "H"}
+    finish_participants(client, finished, 1, seed=5, pages=2, ids=lambda i: halfway)
+    client.force_login(staff)
+    rows = list(csv.DictReader(io.StringIO(client.get(url(finished)).content.decode())))
+    assert len(rows) == 2 * 12 and {r["completed"] for r in rows} == {"True"}
+    response = client.get(url(finished), {"in_progress": "1"})
+    rows = list(csv.DictReader(io.StringIO(response.content.decode())))
+    assert len(rows) == 2 * 12 + 2 * 4 and sum(r["completed"] == "False" for r in rows) == 8
+    assert response["Content-Disposition"].endswith('-ratings-with-in-progress.csv"')
+    assert "still taking it" in response["X-Population"]
+
+
+@pytest.mark.parametrize("path", ["ratings.csv", "ratings.mushra", "report/", "report.html"])
+@pytest.mark.parametrize("query", [{"simulated": "maybe"}, {"in_progress": "2"}])
+def test_a_population_switch_it_cannot_read_is_a_400_naming_it(
+    client, staff, finished, path, query
+):
+    client.force_login(staff)
+    response = client.get(f"/staff/experiments/{finished.slug}/{path}", query)
+    assert response.status_code == 400
+    ((name, value),) = query.items()
+    assert f"{name}={value!r}" in response.content.decode()
+
+
+def test_the_report_pages_links_carry_its_population(client, staff, finished):
+    client.force_login(staff)
+    page = f"/staff/experiments/{finished.slug}/report/"
+    content = client.get(page, {"simulated": "1"}).content.decode()
+    assert f'href="{url(finished)}?simulated=1"' in content
+    assert f'href="/staff/experiments/{finished.slug}/report.html?simulated=1"' in content
+    assert 'name="simulated" value="1" checked' in content
+    response = client.post(
+        f"{page}?simulated=1&in_progress=1", {"study_threshold": "", "attention_tolerance": "10"}
+    )
+    assert response.status_code == 302 and response.url == f"{page}?simulated=1&in_progress=1"
+    response = client.get(f"/staff/experiments/{finished.slug}/report.html", {"simulated": "1"})
+    assert response["Content-Disposition"].endswith('-report-with-simulated.html"')
+    assert "simulated participants included" in response.content.decode()

@@ -41,7 +41,11 @@ def test_it_says_when_participants_are_simulated(client, staff, finished):
     call_command("simulate_participants", finished.slug, "--n", "3", stdout=io.StringIO())
     client.force_login(staff)
     content = client.get(url(finished)).content.decode()
+    assert "SIMULATED" not in content  # by default the report covers people who completed it
+    assert "Left out: 3 simulated participants (switch: simulated)" in content
+    content = client.get(url(finished), {"simulated": "1"}).content.decode()
     assert "3 of 8 participants are SIMULATED" in content
+    assert "simulated participants included" in content
 
 
 @pytest.mark.slow  # over 1.5 s: not in make test-quick

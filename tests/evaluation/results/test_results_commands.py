@@ -95,7 +95,7 @@ def test_export_ratings_writes_each_format_to_a_file_or_the_terminal(experiment,
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 36 and {r["simulated"] for r in rows} == {"True"}
     mushra = run("export_ratings", experiment.slug, "--format", "mushra", "--include-simulated")
-    assert mushra.startswith("session_test_id,participant_id,trial_id,rating_stimulus")
+    assert mushra.startswith("session_test_id,participant_id,session_uuid,trial_id,rating_stimulus")
     data = json.loads(
         run("export_ratings", experiment.slug, "--format", "json", "--include-simulated")
     )
@@ -112,7 +112,8 @@ def test_report_prints_the_tables_and_the_screening(experiment):
     run("simulate_participants", experiment.slug, "--n", "8")
     experiment.screen_study_threshold = 40
     experiment.save()
-    text = run("report", experiment.slug)
+    assert "left out: 8 simulated participants" in run("report", experiment.slug)
+    text = run("report", experiment.slug, "--simulated")
     assert "NOTICE: 8 of 8 participants are SIMULATED" in text
     assert "Before screening: computed over 8 participants" in text
     assert "After screening: computed over 6 participants" in text
@@ -123,10 +124,8 @@ def test_report_prints_the_tables_and_the_screening(experiment):
 @pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_report_json_agrees_with_the_export(experiment):
     run("simulate_participants", experiment.slug, "--n", "5")
-    data = json.loads(run("report", experiment.slug, "--json"))
-    rows = list(
-        csv.DictReader(io.StringIO(run("export_ratings", experiment.slug, "--include-simulated")))
-    )
+    data = json.loads(run("report", experiment.slug, "--json", "--simulated"))
+    rows = list(csv.DictReader(io.StringIO(run("export_ratings", experiment.slug, "--simulated"))))
     for condition in data["before"]["conditions"]:
         scores = [float(r["score"]) for r in rows if r["condition"] == condition["condition"]]
         assert condition["mean"] == pytest.approx(sum(scores) / len(scores), abs=1e-9)
