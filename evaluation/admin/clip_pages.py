@@ -123,20 +123,26 @@ class ClipTasksAdmin:
 
     @method_decorator(require_POST)
     def submit_text(self, request, pk: int):
+        """Phrases as text, and what makes each condition's motion, in one form: the choice is
+        saved with the phrases' tasks, or (when anything is wrong) neither is and the page
+        shows both as they were sent."""
         experiment = self._experiment(request, pk)
         form = TextPhrasesForm(request.POST, request.FILES)
-        if not form.is_valid():
-            return self.tasks_view(request, pk, {"text": form})
+        models = ConditionModelsForm.sent_with(request.POST, experiment)
+        given = {"text": form, "models": models}
+        if not (form.is_valid() and models.is_valid()):
+            return self.tasks_view(request, pk, given)
         phrases = form.cleaned_data["phrases"].splitlines()
         table, files = form.cleaned_data["table"], form.cleaned_data["files"]
         try:
-            with tempfile.TemporaryDirectory(prefix="phrases-") as folder:
+            with tempfile.TemporaryDirectory(prefix="phrases-") as folder, transaction.atomic():
+                models.save()
                 if table:
                     phrases += intake.phrases_from_table(table, files, Path(folder))
                 jobs = intake.add_text_phrases(experiment, phrases, render=render_settings())
         except intake.JobError as error:
             form.add_error(None, str(error))
-            return self.tasks_view(request, pk, {"text": form})
+            return self.tasks_view(request, pk, given)
         _enqueue_all(jobs)
         messages.success(request, f"{len(jobs)} clip tasks queued.")
         return self._back(pk)

@@ -9,6 +9,7 @@ from evaluation.clips import intake
 from evaluation.models import ConditionMotion, Experiment
 from renderer.mesh import AXES, FORMATS, UNITS_M
 from stimuli import pipeline
+from stimuli.study import CONDITIONS
 from synthesis import paths
 from synthesis.motion.files import SUFFIXES as MOTION_SUFFIXES
 
@@ -71,25 +72,52 @@ class MotionForm(forms.Form):
         return motion
 
 
+def default_choice(condition_name: str, choices: list[tuple[str, str]]) -> str:
+    """What a condition that has not said what makes its motion starts on: the model of its
+    name (the checkpoint named after it first), else the model the study's condition of that
+    name used (``random_rnn`` -> ``rnn_random_words``, :data:`stimuli.study.CONDITIONS`), else
+    the recording."""
+    study = {name: model for name, _role, model in CONDITIONS}
+    for wanted in (condition_name, study.get(condition_name)):
+        found = [f"{n}:{c}" for n, c in choices if n == wanted]
+        if found:
+            own = f"{wanted}:{wanted}.pt"
+            return own if own in found else found[0]
+    return RECORDING
+
+
 class ConditionModelsForm(forms.Form):
-    """One choice per condition: the recording, or a model and its checkpoint."""
+    """One choice per condition: the recording, or a model and its checkpoint. A condition
+    that has not chosen yet starts on :func:`default_choice`."""
 
     def __init__(self, *args, experiment: Experiment, **kwargs):
         super().__init__(*args, **kwargs)
         sources = intake.motion_sources(experiment)
+        models = pipeline.model_choices(paths.models_dir())
         choices = [(RECORDING, "the recording (uploaded motion files)")] + [
-            (f"{name}:{checkpoint}", f"{name} ({checkpoint})")
-            for name, checkpoint in pipeline.model_choices(paths.models_dir())
+            (f"{name}:{checkpoint}", f"{name} ({checkpoint})") for name, checkpoint in models
         ]
         self.conditions = list(experiment.conditions.all())
         for condition in self.conditions:
             source = sources.get(condition.pk)
-            initial = RECORDING
-            if source and source.model_name:
+            if source is None:
+                initial = default_choice(condition.name, models)
+            elif source.model_name:
                 initial = f"{source.model_name}:{source.checkpoint or source.model_name + '.pt'}"
+            else:
+                initial = RECORDING
             self.fields[f"condition_{condition.pk}"] = forms.ChoiceField(
                 label=condition.name, choices=choices, initial=initial
             )
+
+    @classmethod
+    def sent_with(cls, data, experiment: Experiment) -> "ConditionModelsForm":
+        """The form bound to ``data`` (the text form's post), a condition that ``data`` leaves
+        out keeping what it has now: a post without the choices changes none."""
+        data = data.copy()
+        for name, field in cls(experiment=experiment).fields.items():
+            data.setdefault(name, field.initial)
+        return cls(data, experiment=experiment)
 
     def save(self) -> None:
         for condition in self.conditions:

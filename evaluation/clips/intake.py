@@ -79,8 +79,9 @@ def add_text_phrases(
     conditions = model_conditions(experiment)
     if not conditions:
         raise JobError(
-            "no condition of this experiment has a model to make its motion; "
-            "choose one for a condition first"
+            'no condition of this experiment has a model to make its motion: under "What '
+            "makes each condition's motion\", choose a model (not the recording) for at least "
+            'one condition, then press "Make clips from text" again'
         )
     items = [p if isinstance(p, tuple) else p.strip() for p in phrases]
     if not [p for p in items if p]:

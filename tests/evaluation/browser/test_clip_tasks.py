@@ -6,7 +6,7 @@ from playwright.sync_api import expect
 
 from django.urls import reverse
 
-from evaluation.models import Stimulus
+from evaluation.models import ConditionMotion, Stimulus
 from tests.evaluation.browser.survey_steps import wait_for_end
 from tests.evaluation.clips.tasks.helpers import experiment_with_models, start_worker, stop
 
@@ -28,6 +28,9 @@ def test_an_admin_makes_clips_from_text_and_a_participant_sees_them(
     experiment = experiment_with_models(recording=False)
     experiment.phrases_per_participant = 2
     experiment.save()
+    # Both conditions start on the recording: the models are chosen in the form that makes
+    # the clips, in one pass.
+    ConditionMotion.objects.filter(condition__experiment=experiment).update(model_name="")
 
     page.goto(live_server.url + reverse("admin:login"))
     page.get_by_label("Username").fill("boss")
@@ -36,8 +39,11 @@ def test_an_admin_makes_clips_from_text_and_a_participant_sees_them(
     page.goto(live_server.url + reverse("admin:evaluation_experiment_change", args=[experiment.pk]))
     page.get_by_role("link", name="Make clips from text or motion files").click()
     page.get_by_label("Phrases").fill("Yes, I think so.\nNo, not today.")
+    page.get_by_label("rnn:", exact=True).select_option("rnn:rnn.pt")
+    page.get_by_label("encoder_decoder:", exact=True).select_option("encdec:encdec.pt")
     page.get_by_role("button", name="Make clips from text").click()
     expect(page.get_by_text("4 clip tasks queued.")).to_be_visible()
+    expect(page.get_by_label("rnn:", exact=True)).to_have_value("rnn:rnn.pt")  # kept
     rows = page.locator("#clip-tasks tbody tr")
     expect(rows).to_have_count(4)
     expect(rows.first).to_contain_text("No, not today.")  # the newest phrase first

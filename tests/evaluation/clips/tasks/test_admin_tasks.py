@@ -136,3 +136,56 @@ def test_a_csv_gives_phrases_with_and_without_their_own_recording(
     assert [w for w, _, _ in own.timings] == ["good", "morning"]
     assert Phrase.objects.filter(text="Hello there.").exists()
     assert ClipJob.objects.count() == 4
+
+
+def test_a_condition_that_has_not_chosen_starts_on_the_model_of_its_name(admin_client):
+    from evaluation.models import Condition, Experiment
+
+    experiment = Experiment.objects.create(slug="fresh", title="Fresh")
+    for name in ("ground_truth", "rnn", "random_rnn", "encoder_decoder", "mine"):
+        Condition.objects.create(experiment=experiment, name=name, role="system")
+    page = admin_client.get(url("experiment_tasks", experiment)).content.decode()
+    expected = {
+        "ground_truth": "recording",  # the study's recording
+        "rnn": "rnn:rnn.pt",  # the model of its name
+        "random_rnn": "rnn_random_words:rnn.pt",  # the study's model of that condition
+        "encoder_decoder": "encdec:encdec.pt",
+        "mine": "recording",  # no model of its name
+    }
+    for condition in experiment.conditions.all():
+        select = page.split(f'name="condition_{condition.pk}"', 1)[1].split("</select>", 1)[0]
+        assert f'value="{expected[condition.name]}" selected' in select, condition.name
+
+
+def test_text_and_the_choice_of_models_are_saved_in_one_post(admin_client, experiment):
+    rnn = experiment.conditions.get(name="rnn")
+    ConditionMotion.objects.filter(condition__experiment=experiment).update(model_name="")
+    data = {f"condition_{c.pk}": "recording" for c in experiment.conditions.all()}
+    data[f"condition_{rnn.pk}"] = "rnn:rnn.pt"
+    answer = admin_client.post(url("tasks_text", experiment), {"phrases": "Yes.", **data})
+    assert answer.status_code == 302
+    assert ConditionMotion.objects.get(condition=rnn).model_name == "rnn"
+    assert list(ClipJob.objects.values_list("condition__name", flat=True)) == ["rnn"]
+
+
+def test_a_refused_text_post_saves_no_choice_and_shows_the_one_sent(admin_client, experiment):
+    rnn = experiment.conditions.get(name="rnn")
+    data = {f"condition_{c.pk}": "recording" for c in experiment.conditions.all()}
+    data[f"condition_{rnn.pk}"] = "rnn_random_words:rnn.pt"
+    answer = admin_client.post(url("tasks_text", experiment), {"phrases": " ", **data})
+    assert answer.status_code == 200 and b"one per line" in answer.content
+    assert ConditionMotion.objects.get(condition=rnn).model_name == "rnn"  # unchanged
+    select = answer.content.decode().split(f'name="condition_{rnn.pk}"', 1)[1].split("</select>")[0]
+    assert 'value="rnn_random_words:rnn.pt" selected' in select
+
+
+def test_text_with_every_condition_on_the_recording_says_what_to_do(admin_client, experiment):
+    data = {f"condition_{c.pk}": "recording" for c in experiment.conditions.all()}
+    answer = admin_client.post(url("tasks_text", experiment), {"phrases": "Yes.", **data})
+    assert answer.status_code == 200
+    assert (
+        "choose a model (not the recording) for at least one condition" in answer.content.decode()
+    )
+    assert not ClipJob.objects.exists() and not Phrase.objects.exists()
+    # and the choice sent, all recordings, was not saved either
+    assert ConditionMotion.objects.filter(model_name="rnn").exists()
