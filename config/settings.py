@@ -43,12 +43,14 @@ INSTALLED_APPS = [
     "django.contrib.messages",
     "django.contrib.staticfiles",
     "csp",
+    # Before django_tasks_db and django_rq: its db_worker and rqworker commands (the libraries'
+    # own, with a heartbeat; evaluation.clips.heartbeat) are the ones manage.py runs.
+    "evaluation",
     "django_tasks",
     "django_tasks_db",
     "django_rq",  # manage.py rqworker, for the Redis task queue (TASKS_BACKEND)
     "django_tasks_rq",
     "django_ratelimit",  # its own checks of the cache (see SILENCED_SYSTEM_CHECKS)
-    "evaluation",
     "config.apps.DeploymentConfig",  # the settings' own system checks (config/checks.py)
     "axes",  # admin login throttling
 ]
@@ -200,6 +202,10 @@ TASKS = {
         "QUEUES": TASK_QUEUES,
     }
 }
+# A task worker not seen for this many seconds is taken as lost: the clips pages warn when no
+# worker lives while tasks wait, and the clip it was rendering is queued again
+# (evaluation.clips.heartbeat; each worker writes its heartbeat every few seconds).
+TASK_WORKER_LOST_S = env_float("HEADMOTION_TASK_WORKER_LOST_S", 60.0, minimum=1.0)
 # django-tasks-rq also looks results up through the "default" queue's connection. Without
 # REDIS_URL none: the RQ backend then fails its checks (headmotion.E002 says what to set).
 RQ_QUEUES = {name: {"URL": REDIS_URL} for name in TASK_QUEUES} if REDIS_URL else {}

@@ -44,6 +44,7 @@ PASSWORD_FILE = VAR / "demo" / "admin-password.txt"
 # Task worker processes, one per core of the two-core machine: each runs one task (one render)
 # at a time, so at most one render runs per core.
 WORKERS = int(os.environ.get("DEMO_WORKERS", "2"))
+WATCH_S = 2.0  # how often the demo looks for a task worker that has died
 ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
 # Opt-in: DEMO_SIMULATED=20 adds 20 SIMULATED participants (once), so the report has data.
 SIMULATED_VARIABLE = "DEMO_SIMULATED"
@@ -219,8 +220,28 @@ def start_workers(*extra: str) -> list[subprocess.Popen]:
     """WORKERS task worker processes: one task at a time each, so one render per core, and each
     with one llvmpipe rasteriser thread (LP_NUM_THREADS=1 unless set: renderer/batch.py, docs/
     encoding.md) so that the workers do not oversubscribe the cores."""
+    return [start_worker(*extra) for _ in range(WORKERS)]
+
+
+def start_worker(*extra: str) -> subprocess.Popen:
     command = [sys.executable, "manage.py", "db_worker", "--no-startup-delay", *extra]
-    return [subprocess.Popen(command, cwd=ROOT, env=worker_env()) for _ in range(WORKERS)]
+    return subprocess.Popen(command, cwd=ROOT, env=worker_env())
+
+
+def restart_dead_workers(workers: list[subprocess.Popen]) -> int:
+    """Start a new worker in place of each one that has exited (killed, out of memory, a
+    crash), saying so; returns how many were restarted. The clip a dead worker was rendering is
+    queued again by the live workers' heartbeats (evaluation.clips.heartbeat)."""
+    restarted = 0
+    for i, process in enumerate(workers):
+        code = process.poll()
+        if code is None:
+            continue
+        how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
+        say(f"a task worker stopped ({how}); starting another")
+        workers[i] = start_worker()
+        restarted += 1
+    return restarted
 
 
 def worker_env() -> dict[str, str]:
@@ -314,7 +335,10 @@ def serve(link: str, procedural: bool) -> int:
         say(f"participant link: http://{ADDRESS}{link}")
         say(f"researcher admin: http://{ADDRESS}/admin/ (password in {_shown(PASSWORD_FILE)})")
         say("Ctrl-C stops the server and the workers")
-        return server.wait()
+        while server.poll() is None:
+            restart_dead_workers(workers)
+            time.sleep(WATCH_S)
+        return server.returncode
     except KeyboardInterrupt:
         return 0
     finally:

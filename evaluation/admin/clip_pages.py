@@ -29,13 +29,22 @@ from evaluation.admin.forms import (
     MotionForm,
     TextPhrasesForm,
 )
-from evaluation.clips import intake, tasks
+from evaluation.clips import heartbeat, intake, tasks
 from evaluation.models import ClipJob, Experiment, ExperimentHead, ordering
 
 
 def render_settings() -> dict:
     """RenderSettings fields for the app's clips (``STIMULUS_RENDER``; the defaults when unset)."""
     return dict(getattr(settings, "STIMULUS_RENDER", {}))
+
+
+WAITING = [ClipJob.Status.QUEUED, ClipJob.Status.RUNNING]
+
+
+def workers_status(experiment: Experiment) -> dict:
+    """How many task workers live, and a warning when none does while the experiment's clip
+    tasks wait (:func:`evaluation.clips.heartbeat.status`)."""
+    return heartbeat.status(experiment.clip_jobs.filter(status__in=WAITING).count())
 
 
 def _enqueue_all(jobs) -> None:
@@ -82,11 +91,19 @@ class ClipTasksAdmin:
         if obj.pk is None:
             return "-"
         jobs = obj.clip_jobs.count()
-        return format_html(
+        workers = workers_status(obj)
+        link = format_html(
             '<a href="{}">Make clips from text or motion files; tasks ({})</a>',
             reverse("admin:evaluation_experiment_tasks", args=[obj.pk]),
             jobs,
         )
+        if workers["warning"]:
+            return format_html(
+                '{}<p class="errornote" id="workers-warning" role="alert">{}</p>',
+                link,
+                workers["warning"],
+            )
+        return format_html("{} · task workers alive: {}", link, workers["alive"])
 
     def _experiment(self, request, pk: int) -> Experiment:
         experiment = get_object_or_404(Experiment, pk=pk)
@@ -115,6 +132,8 @@ class ClipTasksAdmin:
             "models_form": given.get("models") or ConditionModelsForm(experiment=experiment),
             "head_form": given.get("head") or HeadMeshForm(),
             "head": ExperimentHead.objects.filter(experiment=experiment).first(),
+            "workers": workers_status(experiment),
+            "lost_workers": set(heartbeat.lost_ids()),
         }
         return TemplateResponse(request, "admin/evaluation/tasks/list.html", context)
 

@@ -7,12 +7,16 @@ core, so run one worker process per core (``make demo`` starts two on two cores)
 one render per core.
 """
 
+import logging
+
 from django_tasks import task
 
 from django.db import transaction
 
-from evaluation.clips import intake, worker
+from evaluation.clips import heartbeat, intake, worker
 from evaluation.models import ClipJob
+
+log = logging.getLogger(__name__)
 
 
 @task()
@@ -42,6 +46,7 @@ def enqueue(job: ClipJob, *, publish_only: bool = False) -> ClipJob:
         job.error = ""
         job.started_at = job.finished_at = job.heartbeat_at = None
         job.task_result_id = ""
+        job.worker_id = ""
         job.save()
         job_id, attempt = job.pk, job.attempt
 
@@ -58,3 +63,23 @@ def retry(job: ClipJob) -> ClipJob:
     if not job.can_retry():
         raise intake.JobError(f"{job}: only a failed or stalled job can be retried")
     return enqueue(job, publish_only=job.is_unpublished())
+
+
+def recover_lost_jobs() -> list[ClipJob]:
+    """Queue again every clip job left running by a worker that is lost or has stopped
+    (:func:`evaluation.clips.heartbeat.lost_ids`); returns them. Every worker runs this with its
+    heartbeat, all at once: each job is re-queued once (its row locked, its status and worker
+    checked again under the lock; on SQLite the write lock serialises them)."""
+    lost = heartbeat.lost_ids()
+    if not lost:
+        return []
+    running = ClipJob.objects.filter(status=ClipJob.Status.RUNNING, worker_id__in=lost)
+    again = []
+    for pk in running.values_list("pk", flat=True):
+        with transaction.atomic():
+            job = ClipJob.objects.select_for_update().filter(pk=pk).first()
+            if job is None or job.status != ClipJob.Status.RUNNING or job.worker_id not in lost:
+                continue
+            log.warning("clip job %s: its worker %s was lost; queued again", job.pk, job.worker_id)
+            again.append(enqueue(job))
+    return again

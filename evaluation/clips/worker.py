@@ -19,6 +19,7 @@ from django.core.files.storage import default_storage
 from django.db import transaction
 from django.utils import timezone
 
+from evaluation.clips import heartbeat
 from evaluation.clips.intake import JobError, local_copy, save_file
 from evaluation.clips.publishing import publish_phrase
 from evaluation.clips.rules import SUFFIXES
@@ -113,7 +114,11 @@ def _fail(job_id: int, attempt: int, error: Exception) -> None:
 def _render(job: ClipJob) -> None:
     now = timezone.now()
     _current(job.pk, job.attempt).update(
-        status=ClipJob.Status.RUNNING, started_at=now, heartbeat_at=now, frames_done=0
+        status=ClipJob.Status.RUNNING,
+        started_at=now,
+        heartbeat_at=now,
+        frames_done=0,
+        worker_id=heartbeat.current_worker_id(),  # so that a lost worker's job is taken back
     )
 
     def progress(done: int, total: int) -> None:

@@ -4,13 +4,14 @@
   checks and their per-page clips);
 - :mod:`.participation`: participants, the pages they saw and the evidence of viewing, their
   responses and ratings, the rate limits' counters;
-- :mod:`.clip_jobs`: clips made inside the app (condition motion sources, clip jobs, head meshes).
+- :mod:`.clip_jobs`: clips made inside the app (condition motion sources, clip jobs, head meshes,
+  the task workers' heartbeats).
 
 Anything a participant's browser sees is addressed by a random ``code`` or ``token``, never by a
 primary key or a condition name (see docs/architecture.md, Contracts: stimulus files).
 """
 
-from evaluation.models.clip_jobs import ClipJob, ConditionMotion, ExperimentHead
+from evaluation.models.clip_jobs import ClipJob, ConditionMotion, ExperimentHead, TaskWorker
 from evaluation.models.experiments import (
     AttentionCheck,
     AttentionClip,
@@ -47,5 +48,6 @@ __all__ = [
     "Rating",
     "Response",
     "SliderValue",
+    "TaskWorker",
     "Stimulus",
 ]

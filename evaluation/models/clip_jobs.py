@@ -1,5 +1,5 @@
 """Clips made inside the app: what makes a condition's motion, one job per clip with its status
-and progress, and an experiment's own head mesh."""
+and progress, an experiment's own head mesh, and the task workers' heartbeats."""
 
 from django.db import models
 from django.db.models import Q
@@ -78,6 +78,8 @@ class ClipJob(models.Model):
     heartbeat_at = models.DateTimeField(null=True, blank=True)
     error = models.TextField(blank=True)
     task_result_id = models.CharField(max_length=64, blank=True)
+    # The TaskWorker running the current attempt (its worker_id); "" before one takes it.
+    worker_id = models.CharField(max_length=64, blank=True)
     # {"mp4": name, "webm": name, "poster": name} in storage, rendered and not yet published.
     staged = models.JSONField(default=dict, blank=True)
 
@@ -160,3 +162,23 @@ class ExperimentHead(models.Model):
             options["pivot"] = list(self.pivot)
         options.update({k: v for k, v in (("up", self.up), ("facing", self.facing)) if v})
         return options
+
+
+class TaskWorker(models.Model):
+    """A task worker process (``manage.py db_worker`` or ``rqworker``), as its heartbeat thread
+    records it (:mod:`evaluation.clips.heartbeat`): seen every few seconds while it lives,
+    ``stopped_at`` set when it stops cleanly. A worker killed outright just stops being seen."""
+
+    worker_id = models.CharField(max_length=64, unique=True)
+    kind = models.CharField(max_length=8)  # "db" or "rq": the queue it serves
+    host = models.CharField(max_length=255)
+    pid = models.PositiveIntegerField()
+    started_at = models.DateTimeField()
+    seen_at = models.DateTimeField()
+    stopped_at = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["-seen_at"]
+
+    def __str__(self):
+        return f"{self.kind} worker {self.host}:{self.pid}"
