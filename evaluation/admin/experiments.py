@@ -46,6 +46,23 @@ class AttentionCheckInline(admin.TabularInline):
     can_delete = False
 
 
+# Prolific replaces these placeholders in a study URL with the participant's ids (its docs,
+# "external_study_url"); the survey stores them (evaluation.survey.views.EXTERNAL_IDS).
+PROLIFIC_QUERY = (
+    "?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}&SESSION_ID={{%SESSION_ID%}}"
+)
+
+
+def links_for(request, experiment: Experiment) -> dict:
+    """The participant link, the study URL to paste into Prolific, and the completion URL."""
+    url = request.build_absolute_uri(experiment.get_absolute_url())
+    return {
+        "participant_url": url,
+        "prolific_url": url + PROLIFIC_QUERY,
+        "completion_url": experiment.completion_url,
+    }
+
+
 class ExperimentForm(forms.ModelForm):
     """The admin's experiment form (ModelAdmin gives it its model and fields)."""
 
@@ -100,6 +117,15 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     @admin.display(description="participant link")
     def link(self, obj):
         return obj.get_absolute_url()
+
+    def change_view(self, request, object_id, form_url="", extra_context=None):
+        """The experiment's page, with its participant link and Prolific's URLs above the form
+        (absolute, from this request's host), each with a copy button."""
+        experiment = self.get_object(request, object_id)
+        extra = dict(extra_context or {})
+        if experiment is not None:
+            extra.update(links_for(request, experiment))
+        return super().change_view(request, object_id, form_url, extra_context=extra)
 
     @admin.display(description="results")
     def results(self, obj):

@@ -10,6 +10,7 @@ ratings: say so in the caption when that applies.
 """
 
 import io
+import re
 from collections.abc import Sequence
 
 import matplotlib
@@ -73,13 +74,23 @@ def condition_box_plot(ratings: Ratings, caption: str, over: str = "ratings") ->
     return _svg(figure, caption)
 
 
+def natural_key(value) -> list:
+    """Sorts text with the numbers in it compared as numbers."""
+    return [
+        (0, int(part), "") if part.isdigit() else (1, 0, part)
+        for part in re.split(r"(\d+)", str(value))
+    ]
+
+
 def phrase_means_plot(ratings: Ratings, caption: str, confidence: float = 0.95) -> str:
     """Each phrase's mean score per condition with its t-based confidence interval.
 
     The mean and interval of a phrase and condition are over its ratings (one per participant who
-    saw the phrase); a cell with one rating has no interval.
+    saw the phrase); a cell with one rating has no interval. Phrases go in the order of their
+    keys, numbers in them as numbers (``phrase-2`` before ``phrase-10``), not in the order the
+    first participant happened to see them.
     """
-    phrases, conditions = ratings.phrases, ratings.conditions
+    phrases, conditions = sorted(ratings.phrases, key=natural_key), ratings.conditions
     figure = _figure(max(7.0, 0.8 * len(phrases) + 2), 4.5)
     axes = figure.add_subplot()
     width = 0.8 / max(len(conditions), 1)

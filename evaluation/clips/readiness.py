@@ -12,6 +12,11 @@ from evaluation.clips import rules
 
 # A page labels its clips A to Z: the conditions, and one attention check on some pages.
 MAX_CLIPS_PER_PAGE = 26
+# Both ways in: the upload page, and clips made here from text or motion files.
+NO_PHRASES = (
+    "It has no phrases: upload clips (Upload clips, at the top of this page) or make them from "
+    'text or motion files (the link "Make clips from text or motion files" below).'
+)
 
 
 @dataclass(frozen=True)
@@ -38,7 +43,7 @@ def problems(facts: ExperimentFacts) -> list[str]:
     """Every reason the experiment cannot be opened, one sentence each; [] when it is ready."""
     found = _condition_problems(facts)
     if not facts.phrases:
-        found.append("It has no phrases: add clips on the upload page.")
+        found.append(NO_PHRASES)
     names = [name for name, _ in facts.conditions]
     for key, clips in facts.phrases.items():
         found += _phrase_problems(key, clips, names)

@@ -37,3 +37,26 @@ def test_a_page_view_shows_its_evidence(client, participant):
     view = PageView.objects.get()
     content = client.get(f"/admin/evaluation/pageview/{view.pk}/change/").content.decode()
     assert content.count("Play started from the beginning") >= 4 and "Played to the end" in content
+
+
+def test_the_experiment_page_shows_its_participant_link_and_prolifics_urls(client, participant):
+    experiment = participant.experiment
+    client.force_login(User.objects.create_superuser("admin", "admin@example.org", "pw"))
+    page = f"/admin/evaluation/experiment/{experiment.pk}/change/"
+    content = client.get(page).content.decode()
+    link = f"http://testserver/s/{experiment.code}/"
+    assert f'id="participant-url" value="{link}"' in content
+    prolific = (
+        link
+        + "?PROLIFIC_PID={{%PROLIFIC_PID%}}&amp;STUDY_ID={{%STUDY_ID%}}&amp;SESSION_ID={{%SESSION_ID%}}"
+    )
+    assert f'id="prolific-url" value="{prolific}"' in content
+    assert content.count("data-copy=") == 2 and "js/copy_link.js" in content
+    assert "paste its completion URL" in content  # none set yet
+    experiment.completion_url = "https://app.prolific.com/submissions/complete?cc=ABC123"
+    experiment.save()
+    content = client.get(page).content.decode()
+    assert (
+        '<code id="completion-url">https://app.prolific.com/submissions/complete?cc=ABC123'
+        in content
+    )

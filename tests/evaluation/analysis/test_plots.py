@@ -69,3 +69,18 @@ def test_time_on_page_ignores_missing_values_and_takes_none():
 def test_the_box_plot_refuses_an_unknown_sample(ratings):
     with pytest.raises(ValueError, match="over must be"):
         plots.condition_box_plot(ratings, "c", over="phrases")
+
+
+def test_the_phrase_plot_keeps_the_phrases_in_key_order_not_the_order_first_seen():
+    from evaluation.analysis.statistics import Ratings
+
+    seen = ["phrase-10", "phrase-2", "phrase-1"]  # as the first participant's random order
+    records = [
+        {"participant": p, "phrase": phrase, "condition": c, "score": 50 + i}
+        for p in ("a", "b")
+        for i, phrase in enumerate(seen)
+        for c in ("x", "y")
+    ]
+    text = svg_text(plots.phrase_means_plot(Ratings.from_records(records), "c"))
+    at = [text.index(key + " ") for key in ("phrase-1", "phrase-2", "phrase-10")]
+    assert at == sorted(at)

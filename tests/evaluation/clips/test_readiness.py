@@ -2,7 +2,7 @@
 
 import pytest
 
-from evaluation.clips.readiness import ClipFacts, ExperimentFacts, problems
+from evaluation.clips.readiness import NO_PHRASES, ClipFacts, ExperimentFacts, problems
 
 STUDY = [("ground_truth", "reference"), ("rnn", "system"), ("encoder_decoder", "system")]
 
@@ -44,10 +44,10 @@ def test_one_frame_apart_is_within_the_tolerance():
 
 
 def test_an_experiment_with_no_phrases_or_no_conditions_is_not_ready():
-    assert problems(facts(phrases={})) == ["It has no phrases: add clips on the upload page."]
+    assert problems(facts(phrases={})) == [NO_PHRASES]
     assert problems(facts(conditions=[], phrases={})) == [
         "It has no conditions: add at least one (name and role) below.",
-        "It has no phrases: add clips on the upload page.",
+        NO_PHRASES,
     ]
 
 
