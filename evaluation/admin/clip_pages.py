@@ -31,6 +31,7 @@ from evaluation.admin.forms import (
 )
 from evaluation.clips import heartbeat, intake, tasks
 from evaluation.models import ClipJob, Experiment, ExperimentHead, ordering
+from evaluation.models.ownership import experiment_for
 
 
 def render_settings() -> dict:
@@ -106,7 +107,7 @@ class ClipTasksAdmin:
         return format_html("{} · task workers alive: {}", link, workers["alive"])
 
     def _experiment(self, request, pk: int) -> Experiment:
-        experiment = get_object_or_404(Experiment, pk=pk)
+        experiment = experiment_for(request, pk=pk)  # 404 for another researcher's
         if not self.has_change_permission(request, experiment):
             raise PermissionDenied
         return experiment

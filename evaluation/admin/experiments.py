@@ -7,8 +7,11 @@ forms, so that every stored clip is checked and padded like the others.
 
 from django import forms
 from django.contrib import admin, messages
+from django.contrib.admin.utils import unquote
+from django.contrib.auth import get_user_model
 from django.db import models
 from django.db.models import Count
+from django.http import Http404
 from django.urls import reverse
 from django.utils.html import format_html, format_html_join
 
@@ -29,6 +32,44 @@ from evaluation.models import (
     SliderValue,
     Stimulus,
 )
+from evaluation.models.ownership import limit_to_visible
+
+# How each model reaches its experiment, for the admins below and their foreign-key choices.
+EXPERIMENT_PATHS = {
+    Condition: "experiment",
+    Phrase: "experiment",
+    Participant: "experiment",
+    AttentionCheck: "experiment",
+    Stimulus: "phrase__experiment",
+    Response: "participant__experiment",
+    Rating: "response__participant__experiment",
+    PageView: "participant__experiment",
+}
+
+
+class VisibleByExperiment:
+    """Admin mixin: only the rows of experiments the user may see (their own, those they
+    collaborate on; all for a superuser), in lists, filters, pages and foreign-key choices."""
+
+    experiment_path = "experiment"
+
+    def get_queryset(self, request):
+        return limit_to_visible(super().get_queryset(request), request, self.experiment_path)
+
+    def formfield_for_foreignkey(self, db_field, request, **kwargs):
+        related = db_field.related_model
+        if related is Experiment:
+            kwargs["queryset"] = Experiment.objects.visible_to(request.user)
+        elif related in EXPERIMENT_PATHS:
+            kwargs["queryset"] = limit_to_visible(
+                related.objects.all(), request, EXPERIMENT_PATHS[related]
+            )
+        return super().formfield_for_foreignkey(db_field, request, **kwargs)
+
+
+def only_visible(path: str) -> tuple:
+    """A list filter on an experiment that lists only the experiments in the admin's rows."""
+    return (path, admin.RelatedOnlyFieldListFilter)
 
 
 class ConditionInline(admin.TabularInline):
@@ -92,18 +133,15 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
     list_filter = ["status", "scale"]
     search_fields = ["title", "slug"]
+    filter_horizontal = ["collaborators"]
     readonly_fields = ["code", "created_at", "ready", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
     actions = ["open_experiments", "close_experiments"]
 
     def get_queryset(self, request):
-        return (
-            super()
-            .get_queryset(request)
-            .annotate(
-                n_phrases=Count("phrases", distinct=True),
-                n_participants=Count("participants", distinct=True),
-            )
+        return Experiment.objects.visible_to(request.user).annotate(
+            n_phrases=Count("phrases", distinct=True),
+            n_participants=Count("participants", distinct=True),
         )
 
     @admin.display(description="phrases", ordering="n_phrases")
@@ -118,14 +156,55 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     def link(self, obj):
         return obj.get_absolute_url()
 
+    def _visible(self, request, object_id) -> Experiment:
+        """The experiment, or 404 when it does not exist or is another researcher's (the admin
+        would redirect to its index with "does not exist")."""
+        experiment = self.get_object(request, unquote(object_id))
+        if experiment is None:
+            raise Http404("No such experiment.")
+        return experiment
+
     def change_view(self, request, object_id, form_url="", extra_context=None):
         """The experiment's page, with its participant link and Prolific's URLs above the form
         (absolute, from this request's host), each with a copy button."""
-        experiment = self.get_object(request, object_id)
+        experiment = self._visible(request, object_id)
         extra = dict(extra_context or {})
-        if experiment is not None:
-            extra.update(links_for(request, experiment))
+        extra.update(links_for(request, experiment))
         return super().change_view(request, object_id, form_url, extra_context=extra)
+
+    def delete_view(self, request, object_id, extra_context=None):
+        self._visible(request, object_id)
+        return super().delete_view(request, object_id, extra_context)
+
+    def history_view(self, request, object_id, extra_context=None):
+        self._visible(request, object_id)
+        return super().history_view(request, object_id, extra_context)
+
+    def get_readonly_fields(self, request, obj=None):
+        """Only a superuser gives an experiment to another owner; its owner (or a superuser)
+        chooses its collaborators."""
+        fields = list(super().get_readonly_fields(request, obj))
+        if not request.user.is_superuser:
+            fields.append("owner")
+            if obj is not None and obj.owner_id != request.user.pk:
+                fields.append("collaborators")
+        return fields
+
+    def formfield_for_foreignkey(self, db_field, request, **kwargs):
+        if db_field.name == "owner":
+            kwargs["queryset"] = get_user_model().objects.filter(is_staff=True, is_active=True)
+        return super().formfield_for_foreignkey(db_field, request, **kwargs)
+
+    def formfield_for_manytomany(self, db_field, request, **kwargs):
+        if db_field.name == "collaborators":
+            kwargs["queryset"] = get_user_model().objects.filter(is_staff=True, is_active=True)
+        return super().formfield_for_manytomany(db_field, request, **kwargs)
+
+    def save_model(self, request, obj, form, change):
+        """A new experiment is its maker's unless a superuser named another owner."""
+        if not change and obj.owner_id is None:
+            obj.owner = request.user
+        super().save_model(request, obj, form, change)
 
     @admin.display(description="results")
     def results(self, obj):
@@ -201,9 +280,9 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
 
 
 @admin.register(Condition)
-class ConditionAdmin(admin.ModelAdmin):
+class ConditionAdmin(VisibleByExperiment, admin.ModelAdmin):
     list_display = ["name", "role", "experiment"]
-    list_filter = ["role", "experiment"]
+    list_filter = ["role", only_visible("experiment")]
 
 
 def _clip_cell(stimulus):
@@ -233,17 +312,18 @@ class StimulusInline(admin.TabularInline):
 
 
 @admin.register(Phrase)
-class PhraseAdmin(admin.ModelAdmin):
+class PhraseAdmin(VisibleByExperiment, admin.ModelAdmin):
     list_display = ["key", "text", "experiment"]
-    list_filter = ["experiment"]
+    list_filter = [only_visible("experiment")]
     search_fields = ["key", "text"]
     inlines = [StimulusInline]
 
 
 @admin.register(Stimulus)
-class StimulusAdmin(admin.ModelAdmin):
+class StimulusAdmin(VisibleByExperiment, admin.ModelAdmin):
+    experiment_path = EXPERIMENT_PATHS[Stimulus]
     list_display = ["phrase", "condition", "token", "duration_s", "frame_count"]
-    list_filter = ["condition__experiment", "condition__name"]
+    list_filter = [only_visible("condition__experiment"), "condition__name"]
     search_fields = ["token", "phrase__key"]
     fields = ["phrase", *STIMULUS_FIELDS]
     readonly_fields = fields
@@ -253,7 +333,7 @@ class StimulusAdmin(admin.ModelAdmin):
 
 
 @admin.register(Participant)
-class ParticipantAdmin(admin.ModelAdmin):
+class ParticipantAdmin(VisibleByExperiment, admin.ModelAdmin):
     list_display = [
         "code",
         "experiment",
@@ -263,7 +343,11 @@ class ParticipantAdmin(admin.ModelAdmin):
         "consented_at",
         "simulated",
     ]
-    list_filter = ["experiment", "simulated", ("completed_at", admin.EmptyFieldListFilter)]
+    list_filter = [
+        only_visible("experiment"),
+        "simulated",
+        ("completed_at", admin.EmptyFieldListFilter),
+    ]
     search_fields = ["code", "prolific_pid", "completion_code"]
     readonly_fields = [
         "code", "order_seed", "phrase_order", "attention_pages", "consented_at", "user_agent",
@@ -286,16 +370,18 @@ class AttentionAnswerInline(admin.TabularInline):
 
 
 @admin.register(Response)
-class ResponseAdmin(admin.ModelAdmin):
+class ResponseAdmin(VisibleByExperiment, admin.ModelAdmin):
+    experiment_path = EXPERIMENT_PATHS[Response]
     list_display = ["participant", "phrase", "position", "submitted_at", "time_on_page_s"]
-    list_filter = ["participant__experiment"]
+    list_filter = [only_visible("participant__experiment")]
     inlines = [RatingInline, AttentionAnswerInline]
 
 
 @admin.register(Rating)
-class RatingAdmin(admin.ModelAdmin):
+class RatingAdmin(VisibleByExperiment, admin.ModelAdmin):
+    experiment_path = EXPERIMENT_PATHS[Rating]
     list_display = ["response", "stimulus", "condition", "score", "play_count", "seconds_played"]
-    list_filter = ["stimulus__condition__experiment", "stimulus__condition__name"]
+    list_filter = [only_visible("stimulus__condition__experiment"), "stimulus__condition__name"]
 
     @admin.display(description="condition", ordering="stimulus__condition__name")
     def condition(self, obj):
@@ -319,10 +405,11 @@ class SliderValueInline(admin.TabularInline):
 
 
 @admin.register(PageView)
-class PageViewAdmin(admin.ModelAdmin):
+class PageViewAdmin(VisibleByExperiment, admin.ModelAdmin):
     """The server's record of each page shown: the evidence its ratings were accepted on."""
 
+    experiment_path = EXPERIMENT_PATHS[PageView]
     list_display = ["participant", "position", "first_shown_at"]
-    list_filter = ["participant__experiment"]
+    list_filter = [only_visible("participant__experiment")]
     readonly_fields = ["participant", "position", "first_shown_at"]
     inlines = [ClipEventInline, SliderValueInline]

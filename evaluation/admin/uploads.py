@@ -7,13 +7,14 @@ experiments only. A refused upload shows every problem, with the file it is in, 
 from django import forms
 from django.contrib import messages
 from django.core.exceptions import PermissionDenied
-from django.shortcuts import get_object_or_404, redirect
+from django.shortcuts import redirect
 from django.template.response import TemplateResponse
 from django.urls import path, reverse
 from django.views.decorators.http import require_http_methods
 
 from evaluation.clips import readiness, uploads
 from evaluation.models import Experiment
+from evaluation.models.ownership import experiment_for
 
 
 class ClipUploadForm(forms.Form):
@@ -91,7 +92,7 @@ class ClipUploadAdmin:
 
     def upload_view(self, request, pk: int):
         """GET: the two forms; POST (``upload=clip`` or ``zip``): store, or list every problem."""
-        experiment = get_object_or_404(Experiment, pk=pk)
+        experiment = experiment_for(request, pk=pk)  # 404 for another researcher's
         if not self.has_change_permission(request, experiment):
             raise PermissionDenied
         chosen = request.POST.get("upload") if request.method == "POST" else None

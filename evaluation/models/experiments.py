@@ -7,6 +7,7 @@ primary key or a condition name (see docs/architecture.md, Contracts: stimulus f
 from datetime import UTC
 
 from django.apps import apps
+from django.conf import settings
 from django.db import models
 from django.db.models import Q
 from django.urls import reverse
@@ -18,6 +19,21 @@ from stimuli.scales import SCALES, ScoreBand, bands_for
 
 # Everyone who has rated anything: the default of the row methods, for code that filters itself.
 EVERYONE = Population(simulated=True, in_progress=True)
+
+
+class ExperimentQuerySet(models.QuerySet):
+    def visible_to(self, user) -> "ExperimentQuerySet":
+        """The experiments ``user`` may see, change and download: all of them for a superuser;
+        for other staff, those they own or were added to as collaborators; none for anyone else.
+        An experiment without an owner (made by a command, or before experiments had owners) is
+        a superuser's until one gives it an owner. Every staff page, download and admin list
+        goes through this (docs/running-a-study.md, "Experiments have owners")."""
+        if not (user.is_authenticated and user.is_active and user.is_staff):
+            return self.none()
+        if user.is_superuser:
+            return self
+        shared = Experiment.collaborators.through.objects.filter(user=user).values("experiment")
+        return self.filter(Q(owner=user) | Q(pk__in=shared))
 
 
 class Experiment(models.Model):
@@ -41,6 +57,21 @@ class Experiment(models.Model):
     completion_url = models.URLField(max_length=500, blank=True)
     status = models.CharField(max_length=8, choices=Status.choices, default=Status.DRAFT)
     created_at = models.DateTimeField(default=timezone.now)
+    # Who may see, change and download it besides superusers (ExperimentQuerySet.visible_to).
+    owner = models.ForeignKey(
+        settings.AUTH_USER_MODEL,
+        on_delete=models.SET_NULL,
+        null=True,
+        blank=True,
+        related_name="owned_experiments",
+        help_text="Sees, changes and downloads it; empty: superusers only.",
+    )
+    collaborators = models.ManyToManyField(
+        settings.AUTH_USER_MODEL,
+        blank=True,
+        related_name="shared_experiments",
+        help_text="Researchers who may see, change and download it as the owner does.",
+    )
     # Post-screening (evaluation.analysis.screening), applied by the report and marked in the exports.
     # The study's rule: exclude a participant whose mean reference score is below this; null: off.
     screen_study_threshold = models.FloatField(
@@ -63,6 +94,8 @@ class Experiment(models.Model):
         "exclude attention failures", default=False,
         help_text="Exclude who answers an attention check more than the tolerance off.",
     )  # fmt: skip
+
+    objects = ExperimentQuerySet.as_manager()
 
     class Meta:
         ordering = ["-created_at"]

@@ -1,7 +1,8 @@
 """The researcher's results pages: the report of an experiment, its download and the exports.
 
 Staff only (``staff_member_required`` sends anyone else to the admin's login). Linked from the
-experiment's admin change page. Every page and download takes the same population switches
+experiment's admin change page. A researcher reaches only the experiments they own or
+collaborate on (:mod:`evaluation.models.ownership`); any other is a 404. Every page and download takes the same population switches
 (``?simulated=1``, ``?in_progress=1``, :mod:`evaluation.analysis.population`); a value it
 cannot read is a 400 page that names it.
 """
@@ -12,13 +13,13 @@ from csp.decorators import csp_update
 from django.contrib import messages
 from django.contrib.admin.views.decorators import staff_member_required
 from django.http import Http404, HttpResponse, HttpResponseBadRequest
-from django.shortcuts import get_object_or_404, redirect, render
+from django.shortcuts import redirect, render
 from django.template.loader import render_to_string
 from django.urls import reverse
 from django.views.decorators.http import require_http_methods, require_safe
 
 from evaluation.analysis.population import Population
-from evaluation.models import Experiment
+from evaluation.models.ownership import experiment_for
 from evaluation.results import downloads
 from evaluation.results.forms import ScreeningForm
 
@@ -38,7 +39,7 @@ def _population(request) -> Population | HttpResponseBadRequest:
 @csp_update({"style-src": [UNSAFE_INLINE]})
 def report(request, slug):
     """The report page; posting the screening form changes the experiment's rules."""
-    experiment = get_object_or_404(Experiment, slug=slug)
+    experiment = experiment_for(request, slug=slug)
     population = _population(request)
     if isinstance(population, HttpResponseBadRequest):
         return population
@@ -69,7 +70,7 @@ def report(request, slug):
 @require_safe
 def report_file(request, slug):
     """The same report as one self-contained HTML file (plots inline), as a download."""
-    experiment = get_object_or_404(Experiment, slug=slug)
+    experiment = experiment_for(request, slug=slug)
     population = _population(request)
     if isinstance(population, HttpResponseBadRequest):
         return population
@@ -90,7 +91,7 @@ def report_file(request, slug):
 @require_safe
 def export(request, slug, fmt):
     """Every rating as ``csv``, ``json`` or ``mushra``, of the population the switches choose."""
-    experiment = get_object_or_404(Experiment, slug=slug)
+    experiment = experiment_for(request, slug=slug)
     if fmt not in downloads.FORMATS:
         raise Http404("No such export format.")
     population = _population(request)

@@ -48,9 +48,26 @@ def participant(experiment):
 
 
 @pytest.fixture
-def staff(django_user_model):
-    """A researcher: staff, not superuser."""
-    return django_user_model.objects.create_user("researcher", password="pw", is_staff=True)
+def staff(django_user_model, request):
+    """A researcher: staff, not superuser, who owns the test's ``experiment`` when the test
+    has one (a researcher sees only their own experiments: evaluation.models.ownership)."""
+    user = django_user_model.objects.create_user("researcher", password="pw", is_staff=True)
+    if "experiment" in request.fixturenames:
+        experiment = request.getfixturevalue("experiment")
+        experiment.owner = user
+        experiment.save(update_fields=["owner"])
+    return user
+
+
+@pytest.fixture
+def other_researcher(django_user_model):
+    """A researcher with every permission of the survey's models, who owns none of the test's
+    experiments."""
+    from django.contrib.auth.models import Permission
+
+    user = django_user_model.objects.create_user("other", password="pw", is_staff=True)
+    user.user_permissions.set(Permission.objects.filter(content_type__app_label="evaluation"))
+    return user
 
 
 @pytest.fixture

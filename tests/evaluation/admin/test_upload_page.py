@@ -49,6 +49,8 @@ def test_an_outsider_is_sent_to_the_login(client, draft, outsider):
 
 
 def test_staff_without_the_right_to_change_experiments_are_refused(client, draft, staff):
+    draft.owner = staff
+    draft.save()
     client.force_login(staff)
     assert client.get(url(draft)).status_code == 403
     staff.user_permissions.add(Permission.objects.get(codename="change_experiment"))

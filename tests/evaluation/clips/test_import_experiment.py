@@ -53,6 +53,18 @@ def test_it_imports_a_good_manifest_and_prints_the_link(tmp_path, clips, media_r
     assert not any(name in f for f in files for name in ("truth", "rnn", "encoder", "utt"))
 
 
+def test_owner_gives_the_experiment_to_a_staff_account(tmp_path, clips, django_user_model):
+    researcher = django_user_model.objects.create_user("ana", password="pw", is_staff=True)
+    django_user_model.objects.create_user("visitor", password="pw")
+    path = write_manifest(tmp_path, manifest_data(clips))
+    for name in ("nobody", "visitor"):
+        with pytest.raises(CommandError, match=f"--owner '{name}': no staff account"):
+            run_import(path, "--owner", name)
+    assert not Experiment.objects.exists()  # refused before anything was stored
+    run_import(path, "--owner", "ana")
+    assert Experiment.objects.get().owner == researcher
+
+
 def test_without_open_the_experiment_is_a_draft(tmp_path, clips):
     run_import(write_manifest(tmp_path, manifest_data(clips)))
     assert Experiment.objects.get().status == "draft"

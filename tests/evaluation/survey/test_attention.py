@@ -221,6 +221,8 @@ def test_the_exports_say_passed_or_failed_with_the_answer(client, checked):
 @pytest.mark.slow  # over 1.5 s: not in make test-quick
 def test_the_report_page_lists_the_answers_and_the_switch(client, staff, checked):
     people = answered(client, checked, [25, 50])
+    checked.owner = staff
+    checked.save()
     client.force_login(staff)
     page = client.get(f"/staff/experiments/{checked.slug}/report/").content.decode()
     assert 'id="attention"' in page and "failed: answered 50, instructed 20" in page
