@@ -7,10 +7,11 @@ experiments only. A refused upload shows every problem, with the file it is in, 
 from django import forms
 from django.contrib import messages
 from django.core.exceptions import PermissionDenied
+from django.http import Http404, HttpResponse
 from django.shortcuts import redirect
 from django.template.response import TemplateResponse
 from django.urls import path, reverse
-from django.views.decorators.http import require_http_methods
+from django.views.decorators.http import require_http_methods, require_safe
 
 from evaluation.clips import readiness, uploads
 from evaluation.models import Experiment
@@ -85,10 +86,27 @@ class ClipUploadAdmin:
 
     def get_urls(self):
         upload = self.admin_site.admin_view(require_http_methods(["GET", "POST"])(self.upload_view))
+        example = self.admin_site.admin_view(require_safe(self.example_view))
         return [
             path("<int:pk>/upload/", upload, name="evaluation_experiment_upload"),
+            path(
+                "<int:pk>/upload/example/<str:name>",
+                example,
+                name="evaluation_experiment_upload_example",
+            ),
             *super().get_urls(),
         ]
+
+    def example_view(self, request, pk: int, name: str):
+        """An example ``clips.csv`` or ``manifest.json`` for this experiment, as a download."""
+        experiment = experiment_for(request, pk=pk)
+        text = uploads.examples(experiment).get(name)
+        if text is None:
+            raise Http404("No such example.")
+        kind = "text/csv" if name.endswith(".csv") else "application/json"
+        response = HttpResponse(text, content_type=f"{kind}; charset=utf-8")
+        response["Content-Disposition"] = f'attachment; filename="{name}"'
+        return response
 
     def upload_view(self, request, pk: int):
         """GET: the two forms; POST (``upload=clip`` or ``zip``): store, or list every problem."""
@@ -116,6 +134,7 @@ class ClipUploadAdmin:
                 else:
                     messages.success(request, _stored_message(stored))
                     return redirect("admin:evaluation_experiment_change", experiment.pk)
+        examples = uploads.examples(experiment)
         context = {
             **self.admin_site.each_context(request),
             "opts": Experiment._meta,
@@ -129,6 +148,8 @@ class ClipUploadAdmin:
             "ready_problems": readiness.check(experiment),
             "has_responses": experiment.has_responses(),
             "change_url": reverse("admin:evaluation_experiment_change", args=[experiment.pk]),
+            "example_csv": examples["clips.csv"],
+            "example_manifest": examples["manifest.json"],
         }
         failed = request.method == "POST"
         return TemplateResponse(

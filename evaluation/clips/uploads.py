@@ -37,7 +37,14 @@ from evaluation.clips import rules, store, tables
 from evaluation.models import Experiment, Phrase, Stimulus
 from renderer import padding
 from renderer.video import VideoInfo, probe_video
-from stimuli.manifest import ManifestError, PhraseSpec, StimulusSpec, read_manifest
+from stimuli.manifest import (
+    ManifestError,
+    ManifestSpec,
+    PhraseSpec,
+    StimulusSpec,
+    manifest_dict,
+    read_manifest,
+)
 
 VIDEO_CODECS = {"mp4": "h264", "webm": "vp9"}
 CODEC_NAMES = {"h264": "H.264", "vp9": "VP9"}
@@ -545,6 +552,60 @@ def _plan_csv(upload: _Upload, name: str, members: dict[str, Path], index: str) 
             files[kind] = _File(upload.scratch(members[member], kind), f"{name}{SEP}{member}")
         if "mp4" in files:
             upload.add(values["phrase"], values["text"], values["condition"], files, line)
+
+
+EXAMPLE_PHRASES = (
+    ("greeting", "Hello, how are you today?"),
+    ("weather", "It looks like rain again."),
+)
+
+
+def examples(experiment: Experiment) -> dict[str, str]:
+    """An example ``clips.csv`` and ``manifest.json`` for a ZIP of ``experiment``'s clips: two
+    phrases, a clip of each of its conditions (MP4, WebM and poster), the files in a folder per
+    phrase. The upload page shows them and offers them as downloads; a ZIP laid out as either
+    one says stores (tests/evaluation/admin/test_upload_page.py)."""
+    import csv
+    import io
+    import json
+
+    conditions = list(experiment.conditions.values_list("name", "role"))
+
+    def files(key: str, condition: str) -> dict[str, str]:
+        return {k: f"{key}/{condition}{suffix}" for k, suffix in rules.SUFFIXES.items()}
+
+    table = io.StringIO()
+    writer = csv.writer(table, lineterminator="\n")
+    writer.writerow([*CSV_REQUIRED, *CSV_OPTIONAL])
+    for key, text in EXAMPLE_PHRASES:
+        for condition, _role in conditions:
+            named = files(key, condition)
+            writer.writerow([key, condition, named["mp4"], text, named["webm"], named["poster"]])
+    spec = ManifestSpec(
+        slug=experiment.slug,
+        title=experiment.title,
+        instructions=experiment.instructions,
+        scale=experiment.scale,
+        slider_start=experiment.slider_start,
+        phrases_per_participant=min(experiment.phrases_per_participant, len(EXAMPLE_PHRASES)),
+        completion_url=experiment.completion_url,
+        conditions=conditions,
+        phrases=[
+            PhraseSpec(
+                key,
+                text,
+                timings=[],
+                audio=None,
+                stimuli=[
+                    StimulusSpec(c, **{k: Path(v) for k, v in files(key, c).items()})
+                    for c, _role in conditions
+                ],
+            )
+            for key, text in EXAMPLE_PHRASES
+        ],
+    )
+    manifest = json.dumps(manifest_dict(spec, Path.cwd()), indent=2, ensure_ascii=False) + "\n"
+    return {"clips.csv": table.getvalue(), "manifest.json": manifest}
 
 
 def format_size(n_bytes: int) -> str:

@@ -151,3 +151,40 @@ def test_an_upload_over_the_limit_is_not_read_to_its_end(
         response.content.decode()
     )
     assert Phrase.objects.count() == 0 and stored_files(media_root) == set()
+
+
+@pytest.mark.parametrize("example", ["clips.csv", "manifest.json"])
+def test_the_pages_example_laid_out_as_a_zip_stores_every_clip(
+    admin_client, draft, files, tmp_path, example
+):
+    import csv
+    import io
+    import json
+
+    from tests.evaluation.upload_media import zip_upload
+
+    page = admin_client.get(url(draft)).content.decode()
+    assert 'id="upload-examples"' in page and f"upload/example/{example}" in page
+    answer = admin_client.get(f"{url(draft)}example/{example}")
+    assert answer.status_code == 200
+    assert answer["Content-Disposition"] == f'attachment; filename="{example}"'
+    text = answer.content.decode()
+    if example == "clips.csv":
+        rows = list(csv.DictReader(io.StringIO(text)))
+        named = [(r["file"], r["webm"], r["poster"]) for r in rows]
+    else:
+        phrases = json.loads(text)["phrases"]
+        named = [(s["mp4"], s["webm"], s["poster"]) for p in phrases for s in p["stimuli"].values()]
+    media = {}
+    for mp4, webm, poster in named:
+        media |= {mp4: files["a"], webm: files["a_webm"], poster: files["poster"]}
+    archive = zip_upload(tmp_path / "clips.zip", {example: text, **media})
+    response = admin_client.post(url(draft), {"upload": "zip", "zip-archive": archive})
+    assert response.status_code == 302, response.content.decode()[-3000:]
+    conditions = draft.conditions.count()
+    assert Stimulus.objects.filter(phrase__experiment=draft).count() == 2 * conditions
+    assert set(Phrase.objects.values_list("key", flat=True)) == {"greeting", "weather"}
+
+
+def test_an_unknown_example_is_404(admin_client, draft):
+    assert admin_client.get(f"{url(draft)}example/other.txt").status_code == 404

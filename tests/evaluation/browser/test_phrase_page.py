@@ -189,7 +189,7 @@ def test_one_live_region_speaks_and_a_slider_move_is_not_announced_twice(
     expect(page.locator("#announcer")).to_have_text(spoken)  # and nothing else speaks
 
 
-def test_on_a_phone_each_slider_spans_its_clip_and_each_status_sits_by_its_button(
+def test_on_a_phone_each_clip_has_a_row_and_a_slider_of_at_least_300_px(
     browser, live_server, survey
 ):
     context = browser.new_context(
@@ -211,10 +211,10 @@ def test_on_a_phone_each_slider_spans_its_clip_and_each_status_sits_by_its_butto
     assert len(layout) == 4
     for clip in layout:
         assert abs(clip["slider"] - clip["inner"]) < 1
+        assert clip["slider"] >= 300  # fine ratings need room: one clip per row on a phone
         assert clip["button"]["bottom"] <= clip["status"]["top"] < clip["range"]["top"]
-    assert (
-        max(clip["range"]["bottom"] for clip in layout[:2]) < 844
-    )  # first row's sliders on screen
+    assert len({round(clip["range"]["left"]) for clip in layout}) == 1  # one column
+    assert layout[0]["range"]["bottom"] < 844  # the first clip's slider is on screen
     page.keyboard.press("Tab")
     ring = page.evaluate("() => getComputedStyle(document.activeElement).outlineColor")
     assert ring == "rgb(180, 83, 9)"  # #b45309, 5.0:1 on white (see survey.css)
