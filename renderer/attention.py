@@ -13,16 +13,13 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from renderer.clip import RenderedClip, render_clip
+from renderer.instructions import instruction
 from renderer.render import RenderSettings
 from renderer.video import FORMATS
 from synthesis.motion.maths import Motion
 
 NOD_DEG = 3.0  # amplitude of the gentle nod, so the clip looks alive
 NOD_PERIOD_S = 2.5
-
-
-def instruction(instructed_score: int) -> str:
-    return f"Set this slider to {instructed_score}"
 
 
 def nodding_motion(duration_s: float, fps: float) -> Motion:

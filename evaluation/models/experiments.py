@@ -57,6 +57,14 @@ class Experiment(models.Model):
     completion_url = models.URLField(max_length=500, blank=True)
     status = models.CharField(max_length=8, choices=Status.choices, default=Status.DRAFT)
     created_at = models.DateTimeField(default=timezone.now)
+    captions = models.BooleanField(
+        "captions",
+        default=False,
+        help_text="Show the phrase's words as captions on every clip (a WebVTT track timed from "
+        "its word timings), e.g. for participants who are deaf or hard of hearing. Off by "
+        "default: words on screen may change how the motion is judged, so say in your report "
+        "whether they were on.",
+    )
     # Who may see, change and download it besides superusers (ExperimentQuerySet.visible_to).
     owner = models.ForeignKey(
         settings.AUTH_USER_MODEL,

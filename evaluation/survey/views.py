@@ -23,7 +23,7 @@ from django.views.decorators.http import (
 
 from evaluation.lib import errors
 from evaluation.lib.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
-from evaluation.models import PageView, Participant, viewing
+from evaluation.models import AttentionCheck, AttentionClip, PageView, Participant, viewing
 from evaluation.survey.access import (
     browser_key,
     clip_on_show,
@@ -40,7 +40,12 @@ from evaluation.survey.forms import ClipEventForm, ConsentForm, PageRatingForm, 
 from evaluation.survey.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
-MEDIA_TYPES = {"mp4": "video/mp4", "webm": "video/webm", "png": "image/png"}
+MEDIA_TYPES = {
+    "mp4": "video/mp4",
+    "webm": "video/webm",
+    "png": "image/png",
+    "vtt": "text/vtt; charset=utf-8",
+}
 # One line per refused page POST, naming the rule (evaluation.models.viewing); no participant data.
 log = logging.getLogger("evaluation.models.viewing")
 EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
@@ -175,8 +180,11 @@ def clip_event(request, code, position, letter):
 @require_safe
 def stimulus_media(request, token, kind):
     """A stimulus's video or poster, with byte ranges and only neutral headers (no file name),
-    from whatever storage holds it (a folder, or S3 streamed through here: docs/deployment.md)."""
+    from whatever storage holds it (a folder, or S3 streamed through here: docs/deployment.md);
+    or its captions (``vtt``) when the experiment shows them."""
     stimulus = stimulus_for_media(token, request.user)
+    if kind == "vtt":
+        return _captions(stimulus)
     stored = stimulus.media_file(kind)
     if stored is None:
         return HttpResponse("No such media.", status=404, content_type="text/plain")
@@ -202,6 +210,34 @@ def stimulus_media(request, token, kind):
         response["Content-Range"] = f"bytes {first}-{last}/{size}"
     response["Content-Length"] = str(last - first + 1)
     response["Accept-Ranges"] = "bytes"
+    response["Cache-Control"] = "private, max-age=3600"
+    return response
+
+
+def _captions(clip) -> HttpResponse:
+    """The clip's WebVTT track: the phrase's words for a stimulus, the instruction for an
+    attention check, padded to one size for every clip of the phrase's page (as the clips are)."""
+    from renderer.instructions import instruction
+    from stimuli import captions
+
+    if isinstance(clip, AttentionCheck):  # stored before checks were padded per phrase
+        experiment, phrase, check = clip.experiment, None, clip
+    else:
+        experiment, phrase = clip.phrase.experiment, clip.phrase
+        check = clip.attention_check if isinstance(clip, AttentionClip) else None
+    if not experiment.captions:
+        return HttpResponse("No such media.", status=404, content_type="text/plain")
+
+    def told(c) -> str:
+        return captions.webvtt([(0.0, c.duration_s, instruction(c.instructed_score))])
+
+    tracks = [told(c) for c in experiment.attention_checks.all()]
+    if phrase is not None:
+        words = captions.webvtt(captions.cues_from_timings(phrase.timings or []))
+        tracks.append(words)
+    mine = told(check) if check is not None else words
+    data = captions.padded(mine, captions.padded_size(tracks))
+    response = HttpResponse(data, content_type=MEDIA_TYPES["vtt"])
     response["Cache-Control"] = "private, max-age=3600"
     return response
 
@@ -262,6 +298,7 @@ def _phrase_page(request, participant, position, problems=(), status=200, view=N
         "own_link": request.build_absolute_uri(participant.get_absolute_url()),
         "errors": problems,
         "mute_clips": settings.SURVEY_MUTE_CLIPS,
+        "captions": participant.experiment.captions,
     }
     return render(request, "evaluation/phrase.html", context, status=status)
 

@@ -219,3 +219,21 @@ def test_on_a_phone_each_clip_has_a_row_and_a_slider_of_at_least_300_px(
     ring = page.evaluate("() => getComputedStyle(document.activeElement).outlineColor")
     assert ring == "rgb(180, 83, 9)"  # #b45309, 5.0:1 on white (see survey.css)
     context.close()
+
+
+def test_with_captions_chromium_reads_each_clips_track_as_the_phrases_words(
+    page, live_server, survey
+):
+    survey.captions = True
+    survey.save()
+    survey.phrases.update(timings=[["Good", 0.1, 0.4], ["morning", 0.45, 0.9]])
+    open_survey(page, live_server, survey)
+    consent_and_start_with_mouse(page)
+    cues = """letter => {
+        const track = document.getElementById('video-' + letter).textTracks[0];
+        if (!track || !track.cues || !track.cues.length) return null;
+        return Array.from(track.cues).map(c => [c.startTime, c.endTime, c.text]);
+    }"""
+    for letter in ("A", "B", "C", "D"):
+        page.wait_for_function(f"() => ({cues})('{letter}') !== null", timeout=10_000)
+        assert page.evaluate(cues, letter) == [[0.1, 0.9, "Good morning"]]

@@ -256,3 +256,46 @@ def test_a_check_deleted_before_its_page_is_left_out(person):
     position = check_page(person)
     AttentionCheck.objects.all().delete()
     assert len(person.clips_at(position)) == 4
+
+
+def test_captions_are_off_by_default_and_served_for_no_clip(client, person):
+    position = check_page(person)
+    person.pages_done = position - 1
+    person.save()
+    page = client.get(person.get_absolute_url()).content.decode()
+    assert "<track" not in page
+    for _, clip in person.clips_at(position):
+        assert client.get(f"/m/{clip.token}.vtt").status_code == 404
+
+
+def test_with_captions_every_clip_of_a_page_has_a_track_of_one_size(client, person):
+    person.experiment.captions = True
+    person.experiment.save()
+    position = check_page(person)
+    person.pages_done = position - 1
+    person.save()
+    clips = person.clips_at(position)
+    letter = check_letter(person, position)
+    phrase = next(c for x, c in clips if x != letter).phrase
+    phrase.timings = [
+        ["Good", 0.12, 0.4],
+        ["morning", 0.45, 0.9],
+        ["&", 1.0, 1.1],
+        ["tea", 1.2, 1.5],
+    ]
+    phrase.save()
+    page = client.get(person.get_absolute_url()).content.decode()
+    assert page.count('<track kind="captions"') == len(clips)
+    tracks = {}
+    for x, clip in clips:
+        assert f"/m/{clip.token}.vtt" in page
+        answer = client.get(f"/m/{clip.token}.vtt")
+        assert answer.status_code == 200 and answer["Content-Type"] == "text/vtt; charset=utf-8"
+        tracks[x] = answer.content.decode()
+    assert len({len(t.encode()) for t in tracks.values()}) == 1  # no size sets a clip apart
+    assert "Set this slider to 20" in tracks[letter]
+    for x, track in tracks.items():
+        if x != letter:
+            assert track.startswith(
+                "WEBVTT\n\n00:00:00.120 --> 00:00:01.500\nGood morning &amp; tea\n"
+            )
