@@ -29,6 +29,7 @@ from evaluation.models import TaskWorker
 log = logging.getLogger(__name__)
 
 BEAT_S = 5.0  # at most; a few beats fit in lost_after_s however short it is set
+KEEP_DAYS = 7
 _current: dict = {}  # {"worker_id": ..., "stop": threading.Event, "thread": ...} in a worker
 
 
@@ -69,6 +70,8 @@ def beat(worker_id: str, kind: str, started_at, on_beat=None) -> None:
             "stopped_at": None,
         },
     )
+    # Rows of workers gone for a week: no job can still be waiting on them.
+    TaskWorker.objects.filter(seen_at__lt=timezone.now() - timedelta(days=KEEP_DAYS)).delete()
     if on_beat is not None:
         on_beat()
 
@@ -80,6 +83,8 @@ def _loop(worker_id: str, kind: str, stop: threading.Event, on_beat) -> None:
             beat(worker_id, kind, started_at, on_beat)
         except DatabaseError as error:  # a locked SQLite file or a restarting server: next beat
             log.warning("worker %s: heartbeat not written (%s)", worker_id, error)
+        except Exception:  # never let the thread die: a silent worker's clips are taken away
+            log.exception("worker %s: heartbeat failed; trying again", worker_id)
         finally:
             connection.close()  # this thread's own connection: none left open between beats
         if stop.wait(min(BEAT_S, lost_after_s() / 4)):
@@ -108,9 +113,13 @@ def stop() -> None:
         return
     _current["stop"].set()
     _current["thread"].join(timeout=10)
-    close_old_connections()
-    TaskWorker.objects.filter(worker_id=_current["worker_id"]).update(stopped_at=timezone.now())
+    worker_id = _current.pop("worker_id")
     _current.clear()
+    close_old_connections()
+    try:
+        TaskWorker.objects.filter(worker_id=worker_id).update(stopped_at=timezone.now())
+    except DatabaseError as error:  # the database is gone too: the worker is then just silent
+        log.warning("worker %s: not marked stopped (%s)", worker_id, error)
 
 
 def status(waiting: int) -> dict:

@@ -119,3 +119,13 @@ def test_a_killed_worker_is_warned_of_and_its_clip_made_by_the_next(client, sett
     assert running.status == "done" and running.attempt == 2, output
     assert "was lost; queued again" in output
     assert TaskWorker.objects.filter(stopped_at__isnull=False).count() == 1  # the clean stop
+
+
+@pytest.mark.django_db
+def test_a_beat_records_the_worker_and_forgets_those_gone_for_a_week(settings):
+    worker_row("long-gone", 8 * 24 * 3600)
+    worker_row("yesterday", 24 * 3600)
+    calls = []
+    heartbeat.beat("me", "db", timezone.now(), on_beat=lambda: calls.append(1))
+    assert sorted(TaskWorker.objects.values_list("worker_id", flat=True)) == ["me", "yesterday"]
+    assert [w.worker_id for w in heartbeat.alive()] == ["me"] and calls == [1]
