@@ -351,7 +351,12 @@ def _compare(means_a: dict, means_b: dict, confidence: float) -> dict:
 
     a_values, b_values = np.array(list(means_a.values())), np.array(list(means_b.values()))
     if len(a_values) > 1 and len(b_values) > 1 and (np.std(a_values) > 0 or np.std(b_values) > 0):
-        welch = stats.ttest_ind(a_values, b_values, equal_var=False)
+        with warnings.catch_warnings():
+            # One group all alike (every participant's mean the same) is a valid Welch test:
+            # its variance is 0 and the other's carries the test. SciPy still warns of
+            # "precision loss" when it computes that 0; the result is exact.
+            warnings.filterwarnings("ignore", "Precision loss occurred", RuntimeWarning)
+            welch = stats.ttest_ind(a_values, b_values, equal_var=False)
         row |= {"welch_t": float(welch.statistic), "welch_df": float(welch.df)}
         row["welch_p"] = float(welch.pvalue)
     else:

@@ -530,3 +530,25 @@ def test_statistics_screening_and_plots_never_import_django():
         "sys.exit('django' in sys.modules)"
     )
     assert subprocess.run([sys.executable, "-c", code], cwd=ROOT).returncode == 0
+
+
+def test_welch_with_one_group_all_alike_is_exact_and_silent():
+    import warnings
+
+    from scipy import stats as scipy_stats
+
+    from evaluation.analysis.statistics import Ratings, compare_pairs
+
+    records = [
+        {"participant": p, "phrase": "x", "condition": c, "score": score}
+        for p, (a, b) in {"p1": (60, 40), "p2": (60, 55), "p3": (60, 47)}.items()
+        for c, score in (("a", a), ("b", b))
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (pair,) = compare_pairs(Ratings.from_records(records))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # SciPy's own, on the constant group
+        expected = scipy_stats.ttest_ind([60, 60, 60], [40, 55, 47], equal_var=False)
+    assert pair.welch_t == pytest.approx(expected.statistic, abs=1e-9)
+    assert pair.welch_p == pytest.approx(expected.pvalue, abs=1e-9)
