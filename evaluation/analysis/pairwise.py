@@ -1,0 +1,238 @@
+"""Pairwise preference between conditions, as the GENEA challenges analyse it; no Django.
+
+The first part of issue 23's pairwise design: the statistics over its answers and the draw of
+its pairs, as plain functions. The survey page, the clips and the report section that use them
+are not built yet (docs/designs.md says what is there).
+
+**Answers.** A participant sees two clips of one phrase, ``left`` and ``right`` (two
+conditions), and answers on five points: +2 left much better, +1 left better, 0 no preference,
+-1 right better, -2 right much better (:data:`ANSWERS`). :func:`answer_for` turns an answer into
+a preference for the pair ``(a, b)`` whichever side each was on.
+
+**Per pair** (:func:`preferences`): how often ``a`` was preferred, ``b`` was, and neither; the
+share preferring ``a`` among the answers with a preference, with its Wilson interval
+(statsmodels' ``proportion_confint``), and a two-sided sign test of that share against 1/2
+(SciPy's ``binomtest``), Holm-adjusted over the pairs (statsmodels' ``multipletests``).
+
+**Bradley-Terry** (:func:`bradley_terry`): each condition's strength ``s`` such that ``a`` is
+preferred to ``b`` with probability ``1 / (1 + exp(s_b - s_a))``, fitted by maximum likelihood
+over the answers with a preference (ties carry no information in this model and are left out)
+with choix's I-LSR (Maystre and Grossglauser 2015), the strengths centred on 0. The fit exists
+only when every condition both won and lost against the others in a connected way (choix's
+condition for a finite maximum); otherwise :class:`NoFit` says why. :func:`bootstrap_strengths`
+gives percentile intervals from resampling participants with replacement, seeded.
+
+**The draw** (:func:`pair_schedule`): each participant's pages, one pair per phrase, with every
+unordered pair of conditions shown as equally often as the number of phrases allows (they
+differ by at most one) and each pair's sides alternating, so that no condition sits on one side
+more than once more than on the other. The pairs are dealt in a random order per participant.
+"""
+
+import math
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+ANSWERS = {
+    2: "left much better",
+    1: "left better",
+    0: "no preference",
+    -1: "right better",
+    -2: "right much better",
+}
+CONFIDENCE = 0.95
+BOOTSTRAP_RESAMPLES = 10_000
+
+
+class NoFit(ValueError):
+    """The Bradley-Terry strengths have no finite maximum-likelihood estimate for these data."""
+
+
+def answer_for(left: Hashable, right: Hashable, answer: int, a: Hashable) -> int:
+    """``answer`` (+2 .. -2, positive for left) as a preference for ``a``: positive when ``a``
+    was preferred, whichever side it was on."""
+    if answer not in ANSWERS:
+        raise ValueError(f"an answer is one of {sorted(ANSWERS)}, got {answer!r}")
+    if a == left:
+        return answer
+    if a == right:
+        return -answer
+    raise ValueError(f"{a!r} is neither side of the pair ({left!r}, {right!r})")
+
+
+@dataclass(frozen=True)
+class PairPreference:
+    a: Hashable
+    b: Hashable
+    n: int  # answers to this pair
+    prefer_a: int
+    prefer_b: int
+    ties: int  # "no preference"
+    share_a: float  # prefer_a / (prefer_a + prefer_b); NaN with no preference given
+    share_low: float  # Wilson interval of share_a
+    share_high: float
+    sign_p: float  # two-sided binomial test of share_a against 1/2
+    sign_p_holm: float
+
+
+def preferences(
+    answers: Sequence[Mapping], conditions: Sequence[Hashable], confidence: float = CONFIDENCE
+) -> list[PairPreference]:
+    """Per pair of ``conditions`` (in their order), from answer rows with ``left``, ``right``
+    and ``answer`` (see the module docstring)."""
+    from scipy import stats
+    from statsmodels.stats.multitest import multipletests
+    from statsmodels.stats.proportion import proportion_confint
+
+    counts = {pair: [0, 0, 0] for pair in combinations(conditions, 2)}
+    for row in answers:
+        pair = _pair_of(row["left"], row["right"], conditions)
+        value = answer_for(row["left"], row["right"], row["answer"], pair[0])
+        counts[pair][0 if value > 0 else 1 if value < 0 else 2] += 1
+    rows = []
+    for (a, b), (wins_a, wins_b, ties) in counts.items():
+        decided = wins_a + wins_b
+        if decided:
+            low, high = proportion_confint(wins_a, decided, alpha=1 - confidence, method="wilson")
+            share, p = wins_a / decided, stats.binomtest(wins_a, decided, 0.5).pvalue
+        else:
+            share = low = high = p = math.nan
+        rows.append([a, b, decided + ties, wins_a, wins_b, ties, share, low, high, p])
+    pvalues = np.array([row[-1] for row in rows], dtype=float)
+    holm = np.full(len(rows), math.nan)
+    finite = np.isfinite(pvalues)
+    if finite.any():
+        holm[finite] = multipletests(pvalues[finite], method="holm")[1]
+    return [
+        PairPreference(*row[:6], *(float(x) for x in row[6:]), sign_p_holm=float(h))
+        for row, h in zip(rows, holm, strict=True)
+    ]
+
+
+def _pair_of(left, right, conditions: Sequence[Hashable]) -> tuple:
+    if left == right or left not in conditions or right not in conditions:
+        raise ValueError(f"({left!r}, {right!r}) is not a pair of {list(conditions)}")
+    first, second = sorted((left, right), key=list(conditions).index)
+    return first, second
+
+
+def _wins(answers: Sequence[Mapping], index: Mapping[Hashable, int]) -> list[tuple[int, int]]:
+    """(winner, loser) indices of the answers with a preference, as choix takes them."""
+    wins = []
+    for row in answers:
+        if row["answer"] > 0:
+            wins.append((index[row["left"]], index[row["right"]]))
+        elif row["answer"] < 0:
+            wins.append((index[row["right"]], index[row["left"]]))
+    return wins
+
+
+def _connected_both_ways(wins: Sequence[tuple[int, int]], n: int) -> bool:
+    """Whether every condition can be reached from every other along "beat" edges: the
+    condition (Zermelo, Ford) for a finite maximum-likelihood Bradley-Terry fit."""
+    beats = [set() for _ in range(n)]
+    for winner, loser in wins:
+        beats[winner].add(loser)
+
+    def reach(start: int, edges) -> set[int]:
+        seen, todo = {start}, [start]
+        while todo:
+            for nxt in edges[todo.pop()]:
+                if nxt not in seen:
+                    seen.add(nxt)
+                    todo.append(nxt)
+        return seen
+
+    beaten_by = [set() for _ in range(n)]
+    for winner, loser in wins:
+        beaten_by[loser].add(winner)
+    return n > 0 and len(reach(0, beats)) == n and len(reach(0, beaten_by)) == n
+
+
+def bradley_terry(answers: Sequence[Mapping], conditions: Sequence[Hashable]) -> dict:
+    """``{condition: strength}``, the maximum-likelihood Bradley-Terry strengths (natural log
+    scale, centred on 0) over the answers with a preference. Raises NoFit when they have no
+    finite maximum (some condition never lost, or never won, against the rest)."""
+    import choix
+
+    index = {c: i for i, c in enumerate(conditions)}
+    wins = _wins(answers, index)
+    if not _connected_both_ways(wins, len(conditions)):
+        raise NoFit(
+            "the strengths have no finite estimate: some condition was never preferred to the "
+            "others, or always was (more answers, or fewer conditions, are needed)"
+        )
+    strengths = choix.ilsr_pairwise(len(conditions), wins, alpha=0.0, tol=1e-12, max_iter=10_000)
+    strengths = strengths - strengths.mean()
+    return {c: float(strengths[i]) for c, i in index.items()}
+
+
+@dataclass(frozen=True)
+class Interval:
+    low: float
+    high: float
+
+
+def bootstrap_strengths(
+    answers: Sequence[Mapping],
+    conditions: Sequence[Hashable],
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = 0,
+    confidence: float = CONFIDENCE,
+) -> tuple[dict[Hashable, Interval], int]:
+    """Percentile intervals of each condition's strength over ``n_resamples`` resamples of the
+    participants (``participant`` of each answer row), with replacement, seeded; and how many
+    resamples had no finite fit and were left out (a resample that drew only people who never
+    preferred some condition)."""
+    import choix
+
+    index = {c: i for i, c in enumerate(conditions)}
+    by_participant: dict[Hashable, list] = {}
+    for row in answers:
+        by_participant.setdefault(row["participant"], []).extend(_wins([row], index))
+    people = list(by_participant)
+    rng = np.random.default_rng(seed)
+    draws, failed = [], 0
+    for _ in range(n_resamples):
+        chosen = rng.integers(0, len(people), len(people))
+        wins = [w for i in chosen for w in by_participant[people[i]]]
+        if not _connected_both_ways(wins, len(conditions)):
+            failed += 1
+            continue
+        fit = choix.ilsr_pairwise(len(conditions), wins, alpha=0.0, tol=1e-10, max_iter=10_000)
+        draws.append(fit - fit.mean())
+    if not draws:
+        raise NoFit("no resample of the participants had a finite fit")
+    draws = np.array(draws)
+    tail = (1 - confidence) / 2 * 100
+    low, high = np.percentile(draws, [tail, 100 - tail], axis=0)
+    return {c: Interval(float(low[i]), float(high[i])) for c, i in index.items()}, failed
+
+
+def pair_schedule(
+    conditions: Sequence[Hashable], n_pages: int, seed: int
+) -> list[tuple[Hashable, Hashable]]:
+    """``n_pages`` (left, right) pairs for one participant: every unordered pair of
+    ``conditions`` as often as ``n_pages`` allows (counts differ by at most one), each pair's
+    sides alternating between its showings (which side comes first is drawn), in a random
+    order. Which pairs get the extra showing when ``n_pages`` is not a multiple of the number
+    of pairs is drawn too, so that over participants every pair is shown equally often."""
+    pairs = list(combinations(conditions, 2))
+    if not pairs:
+        raise ValueError("a pairwise design needs at least two conditions")
+    if n_pages < 1:
+        raise ValueError(f"n_pages must be at least 1, got {n_pages}")
+    rng = np.random.default_rng(seed)
+    rounds, extra = divmod(n_pages, len(pairs))
+    extras = set(rng.choice(len(pairs), size=extra, replace=False).tolist())
+    pages = []
+    for k, (a, b) in enumerate(pairs):
+        showings = rounds + (k in extras)
+        first_left = bool(rng.integers(0, 2))
+        for j in range(showings):
+            left_first = first_left if j % 2 == 0 else not first_left
+            pages.append((a, b) if left_first else (b, a))
+    order = rng.permutation(len(pages))
+    return [pages[i] for i in order]
