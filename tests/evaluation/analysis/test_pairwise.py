@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 from evaluation.analysis import pairwise
+from tests.evaluation.analysis.formulas import holm, wilson
 
 CONDITIONS = ["truth", "rnn", "random", "encdec"]
 TRUE_STRENGTHS = {"truth": 1.0, "rnn": 0.35, "random": -0.1, "encdec": -1.25}
@@ -40,21 +41,6 @@ def test_an_answer_is_read_for_either_side():
         pairwise.answer_for("x", "y", 3, "x")
     with pytest.raises(ValueError, match="neither side"):
         pairwise.answer_for("x", "y", 1, "z")
-
-
-def wilson(k: int, n: int, z: float) -> tuple[float, float]:
-    centre = (k + z * z / 2) / (n + z * z)
-    half = z / (n + z * z) * math.sqrt(k * (n - k) / n + z * z / 4)
-    return centre - half, centre + half
-
-
-def holm(pvalues: list[float]) -> list[float]:
-    order = sorted(range(len(pvalues)), key=lambda i: pvalues[i])
-    adjusted, running = [0.0] * len(pvalues), 0.0
-    for rank, i in enumerate(order):
-        running = max(running, min(1.0, (len(pvalues) - rank) * pvalues[i]))
-        adjusted[i] = running
-    return adjusted
 
 
 def test_each_pairs_share_interval_and_sign_test_match_their_formulas():

@@ -1,0 +1,186 @@
+"""Speech appropriateness, matched against mismatched, as the GENEA challenges measure it; no
+Django. Part of issue 23: the statistics and the draw of the mismatches, as plain functions;
+the survey page and the clip tasks that make the mismatched clips are not built yet
+(docs/designs.md).
+
+**The question.** For one condition and phrase, two clips over the phrase's own audio: the
+condition's motion made for this phrase (*matched*) and its motion made for another phrase
+(*mismatched*), cut or held to this phrase's length. The participant says which fits the speech
+on five points, read from the matched clip's side: +2 matched much better ... -2 mismatched much
+better, 0 no difference (:func:`score_for`).
+
+**Per condition** (:func:`by_condition`): the mean appropriateness score (MAS) over its answers,
+with a t-based 95 % interval; the share preferring the matched clip among the answers with a
+preference, with its Wilson interval, and a two-sided exact binomial test against 1/2, Holm over
+the conditions. **Between conditions** (:func:`compare_conditions`): each participant's MAS per
+condition, compared pair by pair with a paired t-test over the participants who answered both
+(Holm over the pairs), as :mod:`evaluation.analysis.statistics` compares MUSHRA's conditions.
+
+**The draw of mismatches** (:func:`mismatch_partners`): which other phrase's motion each phrase
+is shown with. Phrases are sorted by length and cut into runs of two or three neighbours (the
+sizes drawn); within a run each phrase takes the next one's motion, the last the first's. So no
+phrase is mismatched with itself, every phrase's motion is used once, and the two lengths are
+neighbours in the sorted order.
+"""
+
+import math
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+SCORES = {
+    2: "matched much better",
+    1: "matched better",
+    0: "no difference",
+    -1: "mismatched better",
+    -2: "mismatched much better",
+}
+CONFIDENCE = 0.95
+
+
+def score_for(matched_side: str, answer: int) -> int:
+    """The appropriateness score of an answer (+2 .. -2 for left .. right) when the matched clip
+    was on ``matched_side`` (``"left"`` or ``"right"``)."""
+    if answer not in SCORES:
+        raise ValueError(f"an answer is one of {sorted(SCORES)}, got {answer!r}")
+    if matched_side == "left":
+        return answer
+    if matched_side == "right":
+        return -answer
+    raise ValueError(f"matched_side is 'left' or 'right', got {matched_side!r}")
+
+
+@dataclass(frozen=True)
+class ConditionAppropriateness:
+    condition: Hashable
+    n: int  # answers
+    mas: float  # mean appropriateness score, -2 .. 2
+    mas_low: float  # t-based interval of the mean
+    mas_high: float
+    prefer_matched: int
+    prefer_mismatched: int
+    ties: int
+    share_matched: float  # prefer_matched / (prefer_matched + prefer_mismatched)
+    share_low: float  # Wilson interval
+    share_high: float
+    binomial_p: float  # two-sided, against 1/2
+    binomial_p_holm: float
+
+
+def _holm(pvalues: Sequence[float]) -> list[float]:
+    from statsmodels.stats.multitest import multipletests
+
+    pvalues = np.asarray(pvalues, dtype=float)
+    adjusted = np.full(len(pvalues), math.nan)
+    finite = np.isfinite(pvalues)
+    if finite.any():
+        adjusted[finite] = multipletests(pvalues[finite], method="holm")[1]
+    return [float(p) for p in adjusted]
+
+
+def _mean_ci(values: np.ndarray, confidence: float) -> tuple[float, float, float]:
+    from scipy import stats
+
+    if len(values) == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(values.mean())
+    if len(values) < 2:
+        return mean, math.nan, math.nan
+    half = stats.t.ppf(0.5 + confidence / 2, len(values) - 1) * values.std(ddof=1)
+    half /= math.sqrt(len(values))
+    return mean, mean - float(half), mean + float(half)
+
+
+def by_condition(
+    answers: Sequence[Mapping], conditions: Sequence[Hashable], confidence: float = CONFIDENCE
+) -> list[ConditionAppropriateness]:
+    """Per condition (in the order of ``conditions``), from rows with ``condition`` and
+    ``score`` (+2 .. -2, as :func:`score_for` reads an answer)."""
+    from scipy import stats
+    from statsmodels.stats.proportion import proportion_confint
+
+    rows = []
+    for condition in conditions:
+        scores = np.array([r["score"] for r in answers if r["condition"] == condition], float)
+        mas, low, high = _mean_ci(scores, confidence)
+        matched, mismatched = int((scores > 0).sum()), int((scores < 0).sum())
+        decided = matched + mismatched
+        if decided:
+            share_low, share_high = proportion_confint(
+                matched, decided, alpha=1 - confidence, method="wilson"
+            )
+            share, p = matched / decided, stats.binomtest(matched, decided, 0.5).pvalue
+        else:
+            share = share_low = share_high = p = math.nan
+        rows.append(
+            [condition, len(scores), mas, low, high, matched, mismatched,
+             len(scores) - decided, share, float(share_low), float(share_high), float(p)]
+        )  # fmt: skip
+    holm = _holm([row[-1] for row in rows])
+    return [
+        ConditionAppropriateness(*row, binomial_p_holm=h) for row, h in zip(rows, holm, strict=True)
+    ]
+
+
+@dataclass(frozen=True)
+class ConditionPair:
+    a: Hashable
+    b: Hashable
+    n_paired: int  # participants with answers for both
+    mean_difference: float  # of their per-participant MAS, a - b
+    paired_t: float
+    paired_p: float
+    paired_p_holm: float
+
+
+def compare_conditions(
+    answers: Sequence[Mapping], conditions: Sequence[Hashable]
+) -> list[ConditionPair]:
+    """Every pair of conditions compared on the participants' own MAS (rows with
+    ``participant``, ``condition``, ``score``): a paired t-test over those who answered for
+    both, Holm over the pairs; NaN where fewer than two did or their differences do not vary."""
+    from scipy import stats
+
+    sums: dict = {}
+    for row in answers:
+        total, count = sums.setdefault(row["condition"], {}).get(row["participant"], (0.0, 0))
+        sums[row["condition"]][row["participant"]] = (total + row["score"], count + 1)
+    means = {c: {p: t / n for p, (t, n) in sums.get(c, {}).items()} for c in conditions}
+    rows = []
+    for a, b in combinations(conditions, 2):
+        both = [p for p in means[a] if p in means[b]]
+        x = np.array([means[a][p] for p in both])
+        y = np.array([means[b][p] for p in both])
+        difference = float((x - y).mean()) if both else math.nan
+        if len(both) > 1 and np.std(x - y) > 0:
+            test = stats.ttest_rel(x, y)
+            t, p = float(test.statistic), float(test.pvalue)
+        else:
+            t = p = math.nan
+        rows.append([a, b, len(both), difference, t, p])
+    holm = _holm([row[-1] for row in rows])
+    return [ConditionPair(*row, paired_p_holm=h) for row, h in zip(rows, holm, strict=True)]
+
+
+def mismatch_partners(durations: Mapping[Hashable, float], seed: int) -> dict[Hashable, Hashable]:
+    """``{phrase: the phrase whose motion it is mismatched with}`` (see the module docstring)
+    for ``durations`` (``{phrase: seconds}``, at least two phrases)."""
+    if len(durations) < 2:
+        raise ValueError("mismatches need at least two phrases")
+    rng = np.random.default_rng(seed)
+    ordered = sorted(durations, key=lambda k: (durations[k], str(k)))
+    runs, start = [], 0
+    while start < len(ordered):
+        left = len(ordered) - start
+        size = left if left <= 3 else int(rng.choice([2, 3])) if left != 4 else 2
+        runs.append(ordered[start : start + size])
+        start += size
+    partners = {}
+    for run in runs:
+        if rng.random() < 0.5:
+            run = run[::-1]  # which way round the run turns is drawn too
+        for i, phrase in enumerate(run):
+            partners[phrase] = run[(i + 1) % len(run)]
+    return partners
