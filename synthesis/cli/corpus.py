@@ -71,10 +71,12 @@ def cmd_corpus_import(args) -> int:
 
 
 def cmd_corpus_info(args) -> int:
-    from synthesis.corpus.store import Corpus, CorpusError
+    from synthesis.corpus.store import Corpus, CorpusError, motion_measures
 
     try:
-        summary = Corpus.open(args.corpus).summary()
+        corpus = Corpus.open(args.corpus)
+        summary = corpus.summary()
+        summary["head_motion"] = motion_measures(corpus)
     except CorpusError as exc:
         return error(str(exc))
     if args.json:

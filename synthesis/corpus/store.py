@@ -249,6 +249,14 @@ class Corpus:
         }
 
 
+def motion_measures(corpus: "Corpus") -> dict:
+    """The head's spread and speed over every utterance of ``corpus``
+    (:mod:`synthesis.motion.measures`), as ``corpus info`` prints them."""
+    from synthesis.motion.measures import measure
+
+    return measure(u.motion for u in corpus.utterances).to_dict()
+
+
 def format_summary(summary: dict) -> str:
     """A corpus summary (:meth:`Corpus.summary`) as lines for people; the procedural notice first."""
     hours, rest = divmod(summary["total_duration_s"], 3600)
@@ -265,6 +273,12 @@ def format_summary(summary: dict) -> str:
         f"split       train {split['train']} / val {split['val']} / test {split['test']} "
         f"(seed {summary['split_seed']})",
     ]
+    if "head_motion" in summary:
+        m = summary["head_motion"]
+        lines.append(
+            f"head        spread {m['spread_deg']:.1f} deg (RMS from each 4-s window's mean), "
+            f"speed {m['speed_deg_per_s']:.1f} deg/s (frames 0.2 s apart)"
+        )
     return "\n".join(lines)
 
 

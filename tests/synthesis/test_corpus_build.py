@@ -1,11 +1,15 @@
 """Building the procedural corpus end to end (eSpeak NG, motion rules, files), and the CLI."""
 
+import json
+import re
+
 import numpy as np
 import pytest
 
 from synthesis.cli import cli
 from synthesis.corpus.grammar import Grammar
 from synthesis.corpus.store import Corpus, build_procedural
+from synthesis.motion.measures import measure
 from synthesis.words.embeddings import load_default
 from synthesis.words.text import prepare_words, tokenise
 from synthesis.words.timing import Word
@@ -59,6 +63,12 @@ def test_corpus_info_prints_size_duration_speakers_and_split(tiny_corpus, capsys
     assert "utterances  30 (30 with audio)" in out
     assert "speakers    13: spk01 (3)" in out
     assert "train 24 / val 3 / test 3" in out
+    assert re.search(r"head        spread \d+\.\d deg .*, speed \d+\.\d deg/s", out)
+    assert cli(["corpus", "info", str(tiny_corpus.root), "--json"]) == 0
+    head = json.loads(capsys.readouterr().out)["head_motion"]
+    expected = measure(u.motion for u in tiny_corpus.utterances)
+    assert head["spread_deg"] == expected.spread_deg > 0
+    assert head["speed_deg_per_s"] == expected.speed_deg_per_s > 0
 
 
 @pytest.mark.slow
