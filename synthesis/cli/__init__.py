@@ -1,6 +1,6 @@
 """``python -m synthesis``: one parser, built from the command modules beside this file.
 
-Each module (``corpus``, ``features``, ``models``) adds its subcommands with ``register``;
+Each module (``corpus``, ``features``, ``models``, ``align``) adds its subcommands with ``register``;
 they share only ``common``. Heavy imports (torch, the embeddings, eSpeak NG) happen inside the
 commands, so ``--help`` is instant.
 """
@@ -9,7 +9,7 @@ import argparse
 import logging
 import sys
 
-from synthesis.cli import corpus, features, models
+from synthesis.cli import align, corpus, features, models
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -18,7 +18,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Text-driven head-motion synthesis: corpora, features, models.",
     )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (corpus, features, models):
+    for module in (corpus, features, models, align):
         module.register(commands)
     return parser
 
