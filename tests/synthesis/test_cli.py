@@ -21,7 +21,15 @@ def run(*argv: str) -> subprocess.CompletedProcess:
 
 def test_every_command_is_on_one_parser():
     commands = build_parser()._subparsers._group_actions[0].choices
-    assert set(commands) == {"corpus", "features", "train", "evaluate", "synthesize", "sweep"}
+    assert set(commands) == {
+        "corpus",
+        "features",
+        "train",
+        "evaluate",
+        "synthesize",
+        "sweep",
+        "align",
+    }
 
 
 @pytest.mark.slow
