@@ -2,9 +2,9 @@
 
 Staff only (``staff_member_required`` sends anyone else to the admin's login). Linked from the
 experiment's admin change page. A researcher reaches only the experiments they own or
-collaborate on (:mod:`evaluation.models.ownership`); any other is a 404. Every page and download takes the same population switches
-(``?simulated=1``, ``?in_progress=1``, :mod:`evaluation.analysis.population`); a value it
-cannot read is a 400 page that names it.
+collaborate on (:mod:`evaluation.models.ownership`); any other is a 404. Every page and
+download takes the same population switches (``?simulated=1``, ``?in_progress=1``,
+:mod:`evaluation.analysis.population`); a value it cannot read is a 400 page that names it.
 """
 
 from csp.constants import UNSAFE_INLINE
