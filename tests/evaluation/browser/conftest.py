@@ -42,8 +42,40 @@ def page(browser, transactional_db):
     refused = []
     tab.on("console", lambda m: "Content Security Policy" in m.text and refused.append(m.text))
     yield tab
+    _settle(tab)
     context.close()
     assert not refused, f"the content-security policy refused: {refused}"
+
+
+# A phrase page keeps its reports in sessionStorage until the server acknowledges them
+# (static/js/phrase.js): how many outboxes the tab has, and how many reports wait in them.
+_OUTBOXES = "Object.keys(sessionStorage).filter(k => k.startsWith('headmotion-outbox:'))"
+_HAS_OUTBOX = f"() => {{ try {{ return {_OUTBOXES}.length > 0; }} catch (e) {{ return false; }} }}"
+_UNSENT = (
+    f"() => {{ try {{ return {_OUTBOXES}.map(k => JSON.parse(sessionStorage.getItem(k))"
+    ".reports.length).reduce((a, b) => a + b, 0); } catch (e) { return 0; } }"
+)
+
+
+def _settle(tab, timeout_s: float = 3.0) -> None:
+    """Before the tab closes, let the reports it made reach the server (a slider's goes 300 ms
+    after its last move): closing a tab does not stop a request the server is already running,
+    and on PostgreSQL that report's row locks and the flush's TRUNCATE deadlocked (CI,
+    2026-12-24: test_one_live_region_speaks_and_a_slider_move_is_not_announced_twice ended with
+    a slider move). A page that cannot send (a test took it offline) gives up after
+    ``timeout_s``; its requests never reach the server."""
+    from playwright.sync_api import Error
+
+    try:
+        if tab.is_closed() or not tab.evaluate(_HAS_OUTBOX):
+            return
+        tab.wait_for_timeout(400)
+        for _ in range(int(timeout_s * 20)):
+            if tab.evaluate(_UNSENT) == 0:
+                return
+            tab.wait_for_timeout(50)
+    except Error:  # the page crashed or navigated away mid-check: nothing left to wait for
+        return
 
 
 # The viewing clock's scale in browser tests whose subject is not timing: the page plays its
