@@ -15,6 +15,7 @@ from tests.evaluation.browser.survey_steps import (
     submit_and_wait,
     wait_for_empty_outbox,
     wait_for_end,
+    wait_for_script,
     watch_clip_with_mouse,
     watch_every_clip_with_mouse,
 )
@@ -235,5 +236,7 @@ def test_with_captions_chromium_reads_each_clips_track_as_the_phrases_words(
         return Array.from(track.cues).map(c => [c.startTime, c.endTime, c.text]);
     }"""
     for letter in ("A", "B", "C", "D"):
-        page.wait_for_function(f"() => ({cues})('{letter}') !== null", timeout=10_000)
+        # wait_for_script, not wait_for_function: its polling evals a string, which the page's
+        # content-security policy refuses (this test failed so on 2026-12-24)
+        wait_for_script(page, f"() => ({cues})('{letter}') !== null", timeout_s=10)
         assert page.evaluate(cues, letter) == [[0.1, 0.9, "Good morning"]]
