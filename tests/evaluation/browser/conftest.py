@@ -62,7 +62,7 @@ def _settle(tab, timeout_s: float = 3.0) -> None:
     after its last move): closing a tab does not stop a request the server is already running,
     and on PostgreSQL that report's row locks and the flush's TRUNCATE deadlocked (CI,
     2026-12-24: test_one_live_region_speaks_and_a_slider_move_is_not_announced_twice ended with
-    a slider move). A page that cannot send (a test took it offline) gives up after
+    a slider move; pytest-django issue 454 describes the collision). A page that cannot send (a test took it offline) gives up after
     ``timeout_s``; its requests never reach the server."""
     from playwright.sync_api import Error
 
