@@ -30,6 +30,8 @@ from itertools import combinations
 
 import numpy as np
 
+from evaluation.analysis.statistics import holm, mean_ci
+
 SCORES = {
     2: "matched much better",
     1: "matched better",
@@ -69,30 +71,6 @@ class ConditionAppropriateness:
     binomial_p_holm: float
 
 
-def _holm(pvalues: Sequence[float]) -> list[float]:
-    from statsmodels.stats.multitest import multipletests
-
-    pvalues = np.asarray(pvalues, dtype=float)
-    adjusted = np.full(len(pvalues), math.nan)
-    finite = np.isfinite(pvalues)
-    if finite.any():
-        adjusted[finite] = multipletests(pvalues[finite], method="holm")[1]
-    return [float(p) for p in adjusted]
-
-
-def _mean_ci(values: np.ndarray, confidence: float) -> tuple[float, float, float]:
-    from scipy import stats
-
-    if len(values) == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(values.mean())
-    if len(values) < 2:
-        return mean, math.nan, math.nan
-    half = stats.t.ppf(0.5 + confidence / 2, len(values) - 1) * values.std(ddof=1)
-    half /= math.sqrt(len(values))
-    return mean, mean - float(half), mean + float(half)
-
-
 def by_condition(
     answers: Sequence[Mapping], conditions: Sequence[Hashable], confidence: float = CONFIDENCE
 ) -> list[ConditionAppropriateness]:
@@ -104,7 +82,8 @@ def by_condition(
     rows = []
     for condition in conditions:
         scores = np.array([r["score"] for r in answers if r["condition"] == condition], float)
-        mas, low, high = _mean_ci(scores, confidence)
+        mas = float(scores.mean()) if len(scores) else math.nan
+        low, high = mean_ci(scores, confidence)
         matched, mismatched = int((scores > 0).sum()), int((scores < 0).sum())
         decided = matched + mismatched
         if decided:
@@ -118,9 +97,10 @@ def by_condition(
             [condition, len(scores), mas, low, high, matched, mismatched,
              len(scores) - decided, share, float(share_low), float(share_high), float(p)]
         )  # fmt: skip
-    holm = _holm([row[-1] for row in rows])
+    adjusted = holm([row[-1] for row in rows])
     return [
-        ConditionAppropriateness(*row, binomial_p_holm=h) for row, h in zip(rows, holm, strict=True)
+        ConditionAppropriateness(*row, binomial_p_holm=h)
+        for row, h in zip(rows, adjusted, strict=True)
     ]
 
 
@@ -160,8 +140,8 @@ def compare_conditions(
         else:
             t = p = math.nan
         rows.append([a, b, len(both), difference, t, p])
-    holm = _holm([row[-1] for row in rows])
-    return [ConditionPair(*row, paired_p_holm=h) for row, h in zip(rows, holm, strict=True)]
+    adjusted = holm([row[-1] for row in rows])
+    return [ConditionPair(*row, paired_p_holm=h) for row, h in zip(rows, adjusted, strict=True)]
 
 
 def mismatch_partners(durations: Mapping[Hashable, float], seed: int) -> dict[Hashable, Hashable]:

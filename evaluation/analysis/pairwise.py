@@ -35,6 +35,8 @@ from itertools import combinations
 
 import numpy as np
 
+from evaluation.analysis.statistics import holm
+
 ANSWERS = {
     2: "left much better",
     1: "left better",
@@ -83,7 +85,6 @@ def preferences(
     """Per pair of ``conditions`` (in their order), from answer rows with ``left``, ``right``
     and ``answer`` (see the module docstring)."""
     from scipy import stats
-    from statsmodels.stats.multitest import multipletests
     from statsmodels.stats.proportion import proportion_confint
 
     counts = {pair: [0, 0, 0] for pair in combinations(conditions, 2)}
@@ -100,14 +101,10 @@ def preferences(
         else:
             share = low = high = p = math.nan
         rows.append([a, b, decided + ties, wins_a, wins_b, ties, share, low, high, p])
-    pvalues = np.array([row[-1] for row in rows], dtype=float)
-    holm = np.full(len(rows), math.nan)
-    finite = np.isfinite(pvalues)
-    if finite.any():
-        holm[finite] = multipletests(pvalues[finite], method="holm")[1]
+    adjusted = holm([row[-1] for row in rows])
     return [
-        PairPreference(*row[:6], *(float(x) for x in row[6:]), sign_p_holm=float(h))
-        for row, h in zip(rows, holm, strict=True)
+        PairPreference(*row[:6], *(float(x) for x in row[6:]), sign_p_holm=h)
+        for row, h in zip(rows, adjusted, strict=True)
     ]
 
 

@@ -303,17 +303,17 @@ def compare_pairs(
     means = participant_means(ratings)
     pairs = list(combinations(ratings.conditions, 2))
     rows = [_compare(means[a], means[b], confidence) for a, b in pairs]
-    holm = {
-        test: _holm([row[f"{test}_p"] for row in rows]) for test in ("paired", "wilcoxon", "welch")
+    adjusted = {
+        test: holm([row[f"{test}_p"] for row in rows]) for test in ("paired", "wilcoxon", "welch")
     }
     return [
         PairComparison(
             a=a,
             b=b,
             **row,
-            paired_p_holm=holm["paired"][i],
-            wilcoxon_p_holm=holm["wilcoxon"][i],
-            welch_p_holm=holm["welch"][i],
+            paired_p_holm=adjusted["paired"][i],
+            wilcoxon_p_holm=adjusted["wilcoxon"][i],
+            welch_p_holm=adjusted["welch"][i],
             follow_up_n=follow_up_sample_size(row["d_z"], len(pairs), alpha, power),
         )
         for i, ((a, b), row) in enumerate(zip(pairs, rows, strict=True))
@@ -364,7 +364,7 @@ def _compare(means_a: dict, means_b: dict, confidence: float) -> dict:
     return row
 
 
-def _holm(pvalues: Sequence[float]) -> list[float]:
+def holm(pvalues: Sequence[float]) -> list[float]:
     """Holm-adjusted p-values over the finite ones; NaN stays NaN."""
     from statsmodels.stats.multitest import multipletests
 

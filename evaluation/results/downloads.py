@@ -30,7 +30,6 @@ class Download:
     text: str
     content_type: str
     filename: str
-    population: Population
 
 
 def export(
@@ -66,7 +65,7 @@ def export(
     name = "mushra" if fmt == "mushra" else "ratings"
     extension = "json" if fmt == "json" else "csv"
     filename = f"{experiment.slug}-{name}{population.suffix()}.{extension}"
-    return Download(text, content_type, filename, population)
+    return Download(text, content_type, filename)
 
 
 def report(
