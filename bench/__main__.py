@@ -10,6 +10,7 @@ BENCHMARKS = (
     "bench.bench_contexts",
     "bench.bench_ratelimit",
     "bench.bench_play_timing",
+    "bench.bench_align",
 )
 
 for name in BENCHMARKS:

@@ -11,8 +11,9 @@ A word the dictionary does not have cannot be placed: it is reported in
 guessed time. When the decoder cannot fit the words to the audio at all (the transcript is of
 other speech, or the audio is silent), :class:`AlignError` says so.
 
-On eSpeak NG speech, whose word timings are known, word onsets came out a median 14 ms from the
-true ones (90th percentile 47 ms; tests/synthesis/test_align.py checks the median under 30 ms). Issue 24 measured 10 ms (90th
+On eSpeak NG speech, whose word timings are known, word onsets came out a median 12 ms from the
+true ones (90th percentile 48 ms; ``python -m bench.bench_align``), and
+tests/synthesis/test_align.py checks the median under 30 ms. Issue 24 measured 10 ms (90th
 percentile 40 ms) against a Montreal Forced Aligner TextGrid of a 64-s conversational take.
 """
 
