@@ -80,6 +80,8 @@ def wait_for(condition, timeout_s: float = 120.0, every_s: float = 0.1, worker=N
         if value:
             return value
         if worker is not None and worker.poll() is not None:
-            raise AssertionError(f"the worker exited: {worker.stdout.read().decode()}")
+            how = worker.returncode
+            how = f"killed by signal {-how}" if how < 0 else f"exit code {how}"
+            raise AssertionError(f"the worker exited ({how}): {worker.stdout.read().decode()}")
         time.sleep(every_s)
     raise AssertionError(f"not done within {timeout_s} s: {list(ClipJob.objects.values())}")
