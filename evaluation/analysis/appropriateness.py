@@ -164,3 +164,27 @@ def mismatch_partners(durations: Mapping[Hashable, float], seed: int) -> dict[Ha
         for i, phrase in enumerate(run):
             partners[phrase] = run[(i + 1) % len(run)]
     return partners
+
+
+def page_schedule(
+    conditions: Sequence[Hashable], n_pages: int, seed: int
+) -> list[tuple[Hashable, str]]:
+    """``n_pages`` ``(condition, matched side)`` pages for one participant: the conditions in
+    turn (each shown as often as ``n_pages`` allows, counts differing by at most one; which get
+    the extra page is drawn), the matched clip on the left and on the right as equally often as
+    possible within each condition and overall (which side first is drawn), in a random order."""
+    if not conditions:
+        raise ValueError("speech appropriateness needs at least one condition")
+    if n_pages < 1:
+        raise ValueError(f"n_pages must be at least 1, got {n_pages}")
+    rng = np.random.default_rng(seed)
+    rounds, extra = divmod(n_pages, len(conditions))
+    extras = set(rng.choice(len(conditions), size=extra, replace=False).tolist())
+    pages = []
+    left_next = bool(rng.integers(0, 2))  # alternates across conditions too
+    for k, condition in enumerate(conditions):
+        for _ in range(rounds + (k in extras)):
+            pages.append((condition, "left" if left_next else "right"))
+            left_next = not left_next
+    order = rng.permutation(len(pages))
+    return [pages[i] for i in order]

@@ -42,6 +42,12 @@ class Experiment(models.Model):
         OPEN = "open", "Open"
         CLOSED = "closed", "Closed"
 
+    class Design(models.TextChoices):
+        MUSHRA = "mushra", "MUSHRA-style: every condition's clip of a phrase rated 0-100"
+        PAIRWISE = "pairwise", "Pairwise preference: which of two clips looks more human"
+        APPROPRIATENESS = "appropriateness", "Speech appropriateness: matched against mismatched"
+        ACR = "acr", "Single stimulus (ACR / MOS): one clip a page on five categories"
+
     class Scale(models.TextChoices):
         STUDY = "study", "The study's four bands (bad, poor, good, excellent)"
         BS1534 = "bs1534", "ITU-R BS.1534's five bands"
@@ -49,6 +55,8 @@ class Experiment(models.Model):
     slug = models.SlugField(max_length=80, unique=True)
     code = models.CharField(max_length=32, unique=True, default=ordering.new_token)
     title = models.CharField(max_length=200)
+    # What a page asks (docs/designs.md); fixed once anyone has answered (the admin refuses).
+    design = models.CharField(max_length=16, choices=Design.choices, default=Design.MUSHRA)
     instructions = models.TextField(blank=True)
     scale = models.CharField(max_length=16, choices=Scale.choices, default=Scale.STUDY)
     slider_start = models.PositiveSmallIntegerField(default=50)
@@ -122,6 +130,10 @@ class Experiment(models.Model):
                 condition=Q(scale__in=list(SCALES)), name="experiment_scale_valid"
             ),
             models.CheckConstraint(
+                condition=Q(design__in=["mushra", "pairwise", "appropriateness", "acr"]),
+                name="experiment_design_valid",
+            ),
+            models.CheckConstraint(
                 condition=Q(attention_tolerance__lte=100), name="experiment_attention_tolerance_100"
             ),
         ]
@@ -137,6 +149,11 @@ class Experiment(models.Model):
         return bands_for(self.scale)
 
     @property
+    def shows_pairs(self) -> bool:
+        """Whether a page shows two clips and asks one question about the pair."""
+        return self.design in (self.Design.PAIRWISE, self.Design.APPROPRIATENESS)
+
+    @property
     def is_open(self) -> bool:
         return self.status == self.Status.OPEN
 
@@ -144,8 +161,21 @@ class Experiment(models.Model):
         """Whether ``user`` may take part now: anyone while open, staff also in draft (piloting)."""
         return self.is_open or (self.status == self.Status.DRAFT and user.is_staff)
 
-    def pages_per_participant(self) -> int:
+    def phrases_per_participant_now(self) -> int:
+        """The phrases each participant is shown: as set, or all of them when there are fewer."""
         return min(self.phrases_per_participant, self.phrases.count())
+
+    def pages_per_participant(self) -> int:
+        """A page per phrase, except single-stimulus ratings: a page per clip of those phrases."""
+        phrases = self.phrases_per_participant_now()
+        if self.design == self.Design.ACR:
+            return phrases * self.shown_conditions().count()
+        return phrases
+
+    def shown_conditions(self):
+        """The conditions compared with each other: all but the hidden mismatched twins of the
+        appropriateness design (:attr:`Condition.matched`)."""
+        return self.conditions.filter(matched__isnull=True)
 
     def completion_link(self, completion_code: str) -> str:
         return self.completion_url.replace("{code}", completion_code) if self.completion_url else ""
@@ -274,9 +304,61 @@ class Experiment(models.Model):
             )
         return rows
 
+    def pair_rows(self, population: Population = EVERYONE) -> list[dict]:
+        """Every answer to a page of two clips (pairwise preference, speech appropriateness) of
+        the participants ``population`` covers, as plain dicts ordered like :meth:`rating_rows`:
+        the two sides' conditions (``left``, ``right``), the ``answer`` (+2 left much better ..
+        -2 right much better) and what the server recorded of each side's plays.
+
+        For speech appropriateness each row also has the compared ``condition`` (the matched
+        one), ``matched_side`` and the appropriateness ``score`` (+2 matched much better ..),
+        as :func:`evaluation.analysis.appropriateness.score_for` reads the answer."""
+        from evaluation.analysis.appropriateness import score_for
+
+        answers = apps.get_model("evaluation", "PairAnswer").objects.filter(
+            response__participant__in=self.participants_in(population)
+        )
+        answers = answers.select_related(
+            "response__participant", "response__phrase", "left__condition", "right__condition"
+        ).order_by(
+            "response__participant__consented_at", "response__participant_id", "response__position"
+        )
+        rows = []
+        for answer in answers:
+            response, participant = answer.response, answer.response.participant
+            left, right = answer.left.condition, answer.right.condition
+            row = {
+                "experiment": self.slug,
+                "participant": participant.code,
+                "simulated": participant.simulated,
+                "completed": participant.completed_at is not None,
+                "prolific_pid": participant.prolific_pid,
+                "study_id": participant.study_id,
+                "session_id": participant.session_id,
+                "phrase": response.phrase.key,
+                "position": response.position,
+                "left": left.name,
+                "right": right.name,
+                "answer": answer.answer,
+                "left_play_count": answer.left_play_count,
+                "left_seconds_played": answer.left_seconds_played,
+                "right_play_count": answer.right_play_count,
+                "right_seconds_played": answer.right_seconds_played,
+                "time_on_page_s": response.time_on_page_s,
+                "submitted_at": response.submitted_at.astimezone(UTC).isoformat(),
+            }
+            if self.design == self.Design.APPROPRIATENESS:
+                side = "left" if left.matched_id is None else "right"
+                row["condition"] = (left if side == "left" else right).name
+                row["matched_side"] = side
+                row["score"] = score_for(side, answer.answer)
+            rows.append(row)
+        return rows
+
     def to_dict(self) -> dict:
         return {
             "slug": self.slug,
+            "design": self.design,
             "title": self.title,
             "status": self.status,
             "scale": self.scale,
@@ -298,11 +380,25 @@ class Condition(models.Model):
     experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="conditions")
     name = models.CharField(max_length=64)
     role = models.CharField(max_length=16, choices=Role.choices)
+    # Set on a speech-appropriateness twin ("rnn_mismatched"): the condition whose motion it
+    # shows over another phrase's words. Hidden from the other designs and from comparisons.
+    matched = models.OneToOneField(
+        "self",
+        on_delete=models.CASCADE,
+        null=True,
+        blank=True,
+        related_name="mismatched",
+        help_text="Only for speech appropriateness: the condition this one is the mismatched "
+        "version of (its motion made for another phrase).",
+    )
 
     class Meta:
         ordering = ["experiment", "pk"]
         constraints = [
             models.UniqueConstraint(fields=["experiment", "name"], name="condition_name_unique"),
+            models.CheckConstraint(
+                condition=~Q(matched=models.F("pk")), name="condition_not_its_own_mismatch"
+            ),
             models.CheckConstraint(
                 condition=Q(role__in=["reference", "system", "anchor"]), name="condition_role_valid"
             ),
@@ -312,7 +408,10 @@ class Condition(models.Model):
         return f"{self.name} ({self.role})"
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "role": self.role}
+        result = {"name": self.name, "role": self.role}
+        if self.matched_id is not None:
+            result["mismatched_of"] = self.matched.name
+        return result
 
 
 class Phrase(models.Model):
@@ -322,6 +421,11 @@ class Phrase(models.Model):
     # [[word, start_s, end_s], ...] in seconds, in order, non-overlapping.
     timings = models.JSONField(default=list)
     audio = models.FileField(upload_to="audio/", blank=True)
+    # Speech appropriateness: the phrase whose words (or recorded motion) make this phrase's
+    # mismatched clips, drawn once by evaluation.analysis.appropriateness.mismatch_partners.
+    mismatch_source = models.ForeignKey(
+        "self", on_delete=models.SET_NULL, null=True, blank=True, related_name="+"
+    )
 
     class Meta:
         ordering = ["experiment", "key"]

@@ -80,3 +80,45 @@ def attention_pages(seed: int, page_count: int, check_ids: Sequence[int]) -> dic
     chosen = rng.sample(checks, min(len(checks), page_count))
     positions = rng.sample(range(1, page_count + 1), len(chosen))
     return {str(position): check for position, check in zip(positions, chosen, strict=True)}
+
+
+def design_pages(
+    design: str,
+    seed: int,
+    phrases: Sequence[int],
+    conditions: Sequence[int],
+    twins: dict[int, int],
+) -> list[tuple[int, list[int]]]:
+    """The pages of a participant in a design other than MUSHRA: ``(phrase, condition ids in
+    the order shown)`` per page, drawn from ``seed`` (docs/designs.md says how each is drawn).
+
+    ``phrases`` are the participant's phrases in their drawn order, ``conditions`` the compared
+    ones, ``twins`` ``{condition: its mismatched twin}`` (speech appropriateness).
+
+    - ``pairwise``: a page per phrase, two conditions left and right, by
+      :func:`evaluation.analysis.pairwise.pair_schedule` (balanced pairs and sides);
+    - ``appropriateness``: a page per phrase, one condition's matched clip and its mismatched
+      twin's, by :func:`evaluation.analysis.appropriateness.page_schedule`;
+    - ``acr``: a page per clip of the phrases (each compared condition on each phrase), in one
+      random order.
+    """
+    from evaluation.analysis import appropriateness, pairwise
+
+    rng_seed = random.Random(f"{seed}:design").randrange(2**32)
+    if design == "pairwise":
+        pairs = pairwise.pair_schedule(sorted(conditions), len(phrases), rng_seed)
+        return [(phrase, [left, right]) for phrase, (left, right) in zip(phrases, pairs)]
+    if design == "appropriateness":
+        matched = sorted(c for c in conditions if c in twins)
+        if not matched:
+            raise ValueError("speech appropriateness needs a condition with a mismatched twin")
+        pages = appropriateness.page_schedule(matched, len(phrases), rng_seed)
+        return [
+            (phrase, [c, twins[c]] if side == "left" else [twins[c], c])
+            for phrase, (c, side) in zip(phrases, pages)
+        ]
+    if design == "acr":
+        pages = [(phrase, [c]) for phrase in phrases for c in sorted(conditions)]
+        random.Random(f"{seed}:acr").shuffle(pages)
+        return pages
+    raise ValueError(f"no pages to draw for design {design!r}")

@@ -52,6 +52,10 @@ class Participant(models.Model):
     simulated = models.BooleanField(default=False)
     # {str(position): AttentionCheck pk}: the pages that show a check, drawn at enrolment.
     attention_pages = models.JSONField(default=dict, blank=True)
+    # Designs other than MUSHRA: each page's Stimulus pks in the order shown (left, right; or
+    # the one clip), drawn at enrolment (evaluation.models.ordering.design_pages); [] for MUSHRA,
+    # whose pages show every clip of the phrase in phrase_order.
+    page_clips = models.JSONField(default=list, blank=True)
 
     class Meta:
         ordering = ["experiment", "consented_at"]
@@ -86,12 +90,20 @@ class Participant(models.Model):
         """
         seed = ordering.new_seed()
         phrase_ids = list(experiment.phrases.values_list("pk", flat=True))
-        order = ordering.phrase_order(seed, phrase_ids, experiment.pages_per_participant())
+        order = ordering.phrase_order(seed, phrase_ids, experiment.phrases_per_participant_now())
+        page_clips = []
+        if experiment.design != Experiment.Design.MUSHRA:
+            order, page_clips = _design_pages(experiment, order, seed)
+        # Attention checks are MUSHRA's sliders ("set this slider to 20"): the other designs'
+        # pages ask no score of a clip, so they show none (docs/designs.md).
         check_ids = list(experiment.attention_checks.values_list("pk", flat=True))
+        if experiment.design != Experiment.Design.MUSHRA:
+            check_ids = []
         return cls.objects.create(
             experiment=experiment,
             consented_at=timezone.now(),
             phrase_order=order,
+            page_clips=page_clips,
             order_seed=seed,
             attention_pages=ordering.attention_pages(seed, len(order), check_ids),
             user_agent=user_agent[:500],
@@ -118,7 +130,14 @@ class Participant(models.Model):
         """``(letter, clip)`` pairs of page ``position`` in this participant's drawn order: the
         phrase's stimuli and, on a page drawn for one, its attention check's clip.
 
-        The stimuli come with their phrase in one query (every clip report asks for them)."""
+        The stimuli come with their phrase in one query (every clip report asks for them). A
+        page of the other designs shows the clips drawn for it, in their drawn order (left, right):
+        A is the left clip, B the right one."""
+        if self.page_clips:
+            ids = self.page_clips[position - 1]
+            found = {s.pk: s for s in Stimulus.objects.filter(pk__in=ids).select_related("phrase")}
+            shown = [found[pk] for pk in ids if pk in found]
+            return list(zip(ordering.letters(len(shown)), shown, strict=True))
         clips = _PAGE_STIMULI.run(self.phrase_order[position - 1])
         if not clips:  # a phrase without stimuli, or one deleted: as phrase_at answers
             clips = list(self.phrase_at(position).stimuli.order_by("condition_id"))
@@ -178,6 +197,29 @@ class Participant(models.Model):
             )
             for (letter, clip), seen in seen_clips
             if not isinstance(clip, Stimulus)
+        )
+        self.record_page()
+
+    def store_pair(self, position: int, clips: list, page: viewing.Page, answer: int) -> None:
+        """Store page ``position``'s ``answer`` about its two ``clips`` (left, right), with what
+        the server recorded of each (as :meth:`store_page`). Call inside a transaction."""
+        (_, left), (_, right) = clips
+        seen_left, seen_right = page.clips
+        response = Response.objects.create(
+            participant=self,
+            phrase=left.phrase,
+            position=position,
+            time_on_page_s=round(page.seconds_shown, 3),
+        )
+        PairAnswer.objects.create(
+            response=response,
+            left=left,
+            right=right,
+            answer=answer,
+            left_play_count=seen_left.play_count,
+            left_seconds_played=seen_left.seconds_played,
+            right_play_count=seen_right.play_count,
+            right_seconds_played=seen_right.seconds_played,
         )
         self.record_page()
 
@@ -441,9 +483,6 @@ class Response(models.Model):
         ordering = ["participant", "position"]
         constraints = [
             models.UniqueConstraint(
-                fields=["participant", "phrase"], name="response_once_per_phrase"
-            ),
-            models.UniqueConstraint(
                 fields=["participant", "position"], name="response_once_per_position"
             ),
             models.CheckConstraint(
@@ -454,6 +493,30 @@ class Response(models.Model):
 
     def __str__(self):
         return f"{self.participant} page {self.position}"
+
+
+def _design_pages(experiment: Experiment, phrases: list[int], seed: int) -> tuple[list, list]:
+    """``(phrase per page, stimulus pks per page)`` of a design other than MUSHRA for the
+    participant shown ``phrases`` (drawn by :func:`ordering.phrase_order`), as
+    :func:`ordering.design_pages` draws them. Raises ValueError naming a missing clip."""
+    shown = list(experiment.shown_conditions().values_list("pk", flat=True))
+    twins = dict(
+        experiment.conditions.filter(matched__isnull=False).values_list("matched_id", "pk")
+    )
+    stimuli = {
+        (phrase, condition): pk
+        for phrase, condition, pk in Stimulus.objects.filter(phrase_id__in=phrases).values_list(
+            "phrase_id", "condition_id", "pk"
+        )
+    }
+    pages = ordering.design_pages(experiment.design, seed, phrases, shown, twins)
+    try:
+        return [p for p, _ in pages], [[stimuli[(p, c)] for c in cs] for p, cs in pages]
+    except KeyError as missing:
+        raise ValueError(
+            f"phrase {missing.args[0][0]} has no clip of condition "
+            f"{missing.args[0][1]}: the experiment is not ready"
+        ) from None
 
 
 class Rating(models.Model):
@@ -482,6 +545,40 @@ class Rating(models.Model):
 
     def __str__(self):
         return f"{self.stimulus}: {self.score}"
+
+
+class PairAnswer(models.Model):
+    """The answer to a page of two clips (pairwise preference or speech appropriateness): +2 the
+    left clip much better .. -2 the right clip much better, 0 no preference, with what the server
+    recorded of each clip's plays (as on :class:`Rating`). Which condition each side showed is the
+    stimulus's; for speech appropriateness one side is a condition's mismatched twin."""
+
+    response = models.OneToOneField(Response, on_delete=models.CASCADE, related_name="pair_answer")
+    left = models.ForeignKey(Stimulus, on_delete=models.PROTECT, related_name="+")
+    right = models.ForeignKey(Stimulus, on_delete=models.PROTECT, related_name="+")
+    answer = models.SmallIntegerField()
+    left_play_count = models.PositiveSmallIntegerField()
+    left_seconds_played = models.FloatField()
+    right_play_count = models.PositiveSmallIntegerField()
+    right_seconds_played = models.FloatField()
+
+    class Meta:
+        ordering = ["response"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(answer__gte=-2, answer__lte=2), name="pair_answer_minus2_to_2"
+            ),
+            models.CheckConstraint(
+                condition=~Q(left=models.F("right")), name="pair_answer_two_clips"
+            ),
+            models.CheckConstraint(
+                condition=Q(left_play_count__gte=1, right_play_count__gte=1),
+                name="pair_answer_clips_played",
+            ),
+        ]
+
+    def __str__(self):
+        return f"{self.response}: {self.answer:+d}"
 
 
 class AttentionAnswer(models.Model):
