@@ -107,7 +107,9 @@ def design_pages(
     rng_seed = random.Random(f"{seed}:design").randrange(2**32)
     if design == "pairwise":
         pairs = pairwise.pair_schedule(sorted(conditions), len(phrases), rng_seed)
-        return [(phrase, [left, right]) for phrase, (left, right) in zip(phrases, pairs)]
+        return [
+            (phrase, [left, right]) for phrase, (left, right) in zip(phrases, pairs, strict=False)
+        ]
     if design == "appropriateness":
         matched = sorted(c for c in conditions if c in twins)
         if not matched:
@@ -115,7 +117,7 @@ def design_pages(
         pages = appropriateness.page_schedule(matched, len(phrases), rng_seed)
         return [
             (phrase, [c, twins[c]] if side == "left" else [twins[c], c])
-            for phrase, (c, side) in zip(phrases, pages)
+            for phrase, (c, side) in zip(phrases, pages, strict=False)
         ]
     if design == "acr":
         pages = [(phrase, [c]) for phrase in phrases for c in sorted(conditions)]
