@@ -25,6 +25,7 @@ from evaluation.models import (
     Condition,
     Experiment,
     PageView,
+    PairAnswer,
     Participant,
     Phrase,
     Rating,
@@ -130,8 +131,10 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     form = ExperimentForm
     # Django 6's default for a return link typed without a scheme; silences its warning now.
     formfield_overrides = {models.URLField: {"assume_scheme": "https"}}
-    list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
-    list_filter = ["status", "scale"]
+    list_display = [
+        "title", "slug", "design", "status", "scale", "phrase_count", "participant_count", "link",
+    ]  # fmt: skip
+    list_filter = ["status", "design", "scale"]
     search_fields = ["title", "slug"]
     filter_horizontal = ["collaborators"]
     readonly_fields = ["code", "created_at", "ready", "clips", "results"]
@@ -184,6 +187,8 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
         """Only a superuser gives an experiment to another owner; its owner (or a superuser)
         chooses its collaborators."""
         fields = list(super().get_readonly_fields(request, obj))
+        if obj is not None and obj.has_responses():
+            fields.append("design")  # answers of one design cannot be read as another's
         if not request.user.is_superuser:
             fields.append("owner")
             if obj is not None and obj.owner_id != request.user.pk:
@@ -362,6 +367,16 @@ class RatingInline(admin.TabularInline):
     can_delete = False
 
 
+class PairAnswerInline(admin.TabularInline):
+    model = PairAnswer
+    extra = 0
+    fields = readonly_fields = [
+        "left", "right", "answer", "left_play_count", "left_seconds_played", "right_play_count",
+        "right_seconds_played",
+    ]  # fmt: skip
+    can_delete = False
+
+
 class AttentionAnswerInline(admin.TabularInline):
     model = AttentionAnswer
     extra = 0
@@ -374,7 +389,7 @@ class ResponseAdmin(VisibleByExperiment, admin.ModelAdmin):
     experiment_path = EXPERIMENT_PATHS[Response]
     list_display = ["participant", "phrase", "position", "submitted_at", "time_on_page_s"]
     list_filter = [only_visible("participant__experiment")]
-    inlines = [RatingInline, AttentionAnswerInline]
+    inlines = [RatingInline, PairAnswerInline, AttentionAnswerInline]
 
 
 @admin.register(Rating)

@@ -33,6 +33,11 @@ def bad_request_page(request, message: str):
     return _error_page(request, 400, message)
 
 
+def unavailable_page(request, message: str):
+    """A 503 page that says why the page cannot be had now (nothing was stored)."""
+    return _error_page(request, 503, message)
+
+
 def permission_denied(request, exception=None):
     return _error_page(request, 403)
 

@@ -153,16 +153,19 @@ class Refusal:
     message: str
 
 
-def refusals(page: Page, scores: dict[str, int]) -> list[Refusal]:
+def refusals(page: Page, scores: dict[str, int] | None) -> list[Refusal]:
     """Why the submitted ``scores`` (``{letter: score}``) cannot be stored, one per thing to fix;
     an empty list when the page counts. ``page`` already holds the sliders the submit carried
     (merged by sequence), so a score differs from its slider only when the server holds a newer
-    value than the one sent."""
+    value than the one sent. ``scores`` is None on a page that asks one question about all its
+    clips (a pair): then only the viewing of every clip is checked."""
     viewed = page.viewed()
     result = []
     for clip in page.clips:
         if not viewed[clip.letter]:
             result.append(_not_viewed(clip))
+        elif scores is None:
+            continue
         elif clip.slider is None:
             result.append(
                 Refusal(

@@ -28,11 +28,11 @@ class PageRatingForm(forms.Form):
     slider report, so a report lost or overtaken on the way never decides which value counts.
     """
 
-    def __init__(self, *args, letters: list[str], **kwargs):
+    def __init__(self, *args, letters: list[str], lowest: int = 0, highest: int = 100, **kwargs):
         super().__init__(*args, **kwargs)
         self.letters = letters
         for letter in letters:
-            self.fields[f"score_{letter}"] = forms.IntegerField(min_value=0, max_value=100)
+            self.fields[f"score_{letter}"] = forms.IntegerField(min_value=lowest, max_value=highest)
             self.fields[f"seq_{letter}"] = forms.IntegerField(
                 min_value=0, max_value=MAX_SEQ, required=False
             )
@@ -54,6 +54,20 @@ class PageRatingForm(forms.Form):
                 what = "rating" if kind == "score" else "rating's report number"
                 result += [f"Clip {letter} {what}: {error}" for error in errors]
         return result
+
+
+class PairAnswerForm(forms.Form):
+    """The one answer of a page of two clips: ``answer``, +2 (clip A, the left one, much
+    better) to -2 (clip B, the right one, much better), 0 for no preference or no difference."""
+
+    answer = forms.TypedChoiceField(
+        choices=[(str(v), str(v)) for v in (2, 1, 0, -1, -2)],
+        coerce=int,
+        error_messages={"required": "Please choose one of the five answers about the two clips."},
+    )
+
+    def messages(self) -> list[str]:
+        return [error for errors in self.errors.values() for error in errors]
 
 
 class ClipEventForm(forms.Form):

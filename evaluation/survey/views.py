@@ -36,7 +36,14 @@ from evaluation.survey.access import (
     remembered_participant,
     stimulus_for_media,
 )
-from evaluation.survey.forms import ClipEventForm, ConsentForm, PageRatingForm, duplicated_fields
+from evaluation.survey.forms import (
+    ClipEventForm,
+    ConsentForm,
+    PageRatingForm,
+    PairAnswerForm,
+    duplicated_fields,
+)
+from evaluation.survey.questions import ACR_HIGHEST, ACR_LOWEST, question_for
 from evaluation.survey.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
@@ -74,13 +81,17 @@ def entry(request, code):
         return refused
     form = ConsentForm(request.POST if request.method == "POST" else None)
     if request.method == "POST" and form.is_valid():
-        participant = _enrol(request, experiment)
+        try:
+            participant = _enrol(request, experiment)
+        except ValueError as error:  # a clip the design needs is missing (a pilot of a draft)
+            return errors.unavailable_page(request, f"This study cannot start yet: {error}.")
         if participant is None:  # the Prolific id was enrolled a moment ago, elsewhere
             return _prolific_id_taken(request, prolific_id_taken(request, experiment))
         remember_participant(request, participant)
         return redirect(participant)
     browser_key(request)  # a session from the first view on, so a double-clicked consent has one
-    return render(request, "evaluation/consent.html", {"experiment": experiment, "form": form})
+    context = {"experiment": experiment, "form": form, "question": question_for(experiment.design)}
+    return render(request, "evaluation/consent.html", context)
 
 
 @limited("participant")
@@ -95,7 +106,8 @@ def participant_home(request, code):
     if not experiment.admits(request.user):
         return _not_open(request, experiment)
     if participant.instructions_read_at is None:
-        return render(request, "evaluation/instructions.html", {"participant": participant})
+        context = {"participant": participant, "question": question_for(experiment.design)}
+        return render(request, "evaluation/instructions.html", context)
     position = participant.current_position()
     view = PageView.show(participant, position)  # the page's clock starts at its first showing
     return _phrase_page(request, participant, position, view=view)
@@ -129,22 +141,15 @@ def submit_page(request, code, position):
     if refused := _duplicated_fields(request):
         return refused
     clips = participant.clips_at(position)
-    form = PageRatingForm(request.POST, letters=[letter for letter, _ in clips])
+    if participant.experiment.shows_pairs:
+        return _submit_pair(request, participant, position, clips)
+    form = _rating_form(request, participant.experiment, clips)
     if not form.is_valid():
         return _phrase_page(request, participant, position, form.messages(), status=400)
     page = PageView.record_submit(participant, position, clips, form.scores(), form.sequences())
-    if refused := viewing.refusals(page, form.scores()):
-        for refusal in refused:
-            log.info(
-                "page refused rule=%s request=%s", refusal.rule, getattr(request, "request_id", "-")
-            )
-        problems = [refusal.message for refusal in refused]
-        return _phrase_page(request, participant, position, problems, status=400)
-    try:
-        with transaction.atomic():
-            participant.store_page(position, clips, page, form.scores())
-    except IntegrityError:  # a concurrent second submit won the race
-        messages.info(request, ALREADY_SUBMITTED)
+    if refused := _refused(request, page, form.scores()):
+        return _phrase_page(request, participant, position, refused, status=400)
+    _store(request, participant.store_page, position, clips, page, form.scores())
     return redirect(participant)
 
 
@@ -165,6 +170,8 @@ def clip_event(request, code, position, letter):
     if not form.is_valid():
         return errors.bad_request_page(request, " ".join(form.messages()))
     report = form.cleaned_data
+    if report["event"] == "slider" and participant.experiment.shows_pairs:
+        return errors.bad_request_page(request, "A page of two clips has no slider to report.")
     if report["event"] == "slider":
         view.record_slider(stimulus, report["value"], report["seq"])
     else:
@@ -242,6 +249,46 @@ def _captions(clip) -> HttpResponse:
     return response
 
 
+def _rating_form(request, experiment, clips) -> PageRatingForm:
+    """A page's scores: 0-100 sliders, or a single-stimulus page's category (1-5)."""
+    letters = [letter for letter, _ in clips]
+    if experiment.design == experiment.Design.ACR:
+        return PageRatingForm(request.POST, letters=letters, lowest=ACR_LOWEST, highest=ACR_HIGHEST)
+    return PageRatingForm(request.POST, letters=letters)
+
+
+def _submit_pair(request, participant, position, clips):
+    """Store a pair page's one answer once both clips count as watched."""
+    form = PairAnswerForm(request.POST)
+    if not form.is_valid():
+        return _phrase_page(request, participant, position, form.messages(), status=400)
+    page = PageView.record_of(participant, position, clips)
+    if refused := _refused(request, page, None):
+        return _phrase_page(request, participant, position, refused, status=400)
+    _store(request, participant.store_pair, position, clips, page, form.cleaned_data["answer"])
+    return redirect(participant)
+
+
+def _refused(request, page, scores) -> list[str]:
+    """The viewing rule's refusals of ``page`` as sentences, each logged by its rule's name."""
+    refused = viewing.refusals(page, scores)
+    for refusal in refused:
+        log.info(
+            "page refused rule=%s request=%s", refusal.rule, getattr(request, "request_id", "-")
+        )
+    return [refusal.message for refusal in refused]
+
+
+def _store(request, store, *args) -> None:
+    """``store(*args)`` in a transaction; a concurrent second submit that won the race leaves
+    the page as it stored it."""
+    try:
+        with transaction.atomic():
+            store(*args)
+    except IntegrityError:
+        messages.info(request, ALREADY_SUBMITTED)
+
+
 def _enrol(request, experiment) -> Participant | None:
     """Enrol this browser, once: concurrent consents from one session all find the first one's
     participant (a database constraint decides). None when the Prolific id is taken."""
@@ -293,12 +340,16 @@ def _phrase_page(request, participant, position, problems=(), status=200, view=N
         ],
         "last_seq": page.last_seq,
         "every_clip_viewed": all(viewed.values()),
-        "every_clip_rated": all(seen.slider is not None for seen in page.clips),
+        # A pair page's one answer is its own field: no clip of it is rated.
+        "every_clip_rated": participant.experiment.shows_pairs
+        or all(seen.slider is not None for seen in page.clips),
         "clock_scale": settings.SURVEY_VIEWING_CLOCK_SCALE,
         "own_link": request.build_absolute_uri(participant.get_absolute_url()),
         "errors": problems,
         "mute_clips": settings.SURVEY_MUTE_CLIPS,
         "captions": participant.experiment.captions,
+        "question": question_for(participant.experiment.design),
+        "chosen": request.POST.get("answer", "") if request.method == "POST" else "",
     }
     return render(request, "evaluation/phrase.html", context, status=status)
 

@@ -8,7 +8,10 @@
 // - Submit waits until the outbox is empty, and says so when the connection is down.
 // One clip plays at a time. A slider is enabled once its clip has played to its end, and holds a
 // rating once it is moved or its Keep button is pressed; Submit is enabled once every clip has
-// both. One live region speaks each change.
+// both. A single-stimulus page has five categories (radio buttons) where MUSHRA has a slider, and
+// reports the one chosen as a slider value. A page of two clips has no control per clip but one
+// question about the pair, enabled once both clips have played to their end. One live region
+// speaks each change.
 "use strict";
 
 (function () {
@@ -20,6 +23,8 @@
   const submitHint = document.getElementById("submit-hint");
   const clips = Array.from(form.querySelectorAll(".clip"));
   const videos = clips.map((clip) => clip.querySelector("video"));
+  // A page of two clips: its one question (absent on MUSHRA and single-stimulus pages).
+  const answer = document.getElementById("answer");
   // Benchmarks and tests run the server's viewing clock faster; the clips then play that fast.
   const clockScale = parseFloat(form.dataset.clockScale || "1");
   const SLIDER_DELAY_MS = 300; // one report per pause in a drag or in a run of arrow presses
@@ -126,9 +131,18 @@
   function updateSubmit() {
     if (submitting) return;
     const played = clips.every((clip) => clip.classList.contains("played"));
-    const rated = clips.every((clip) => !clip.classList.contains("unrated"));
+    const rated = answer
+      ? answer.querySelector("input:checked") !== null
+      : clips.every((clip) => !clip.classList.contains("unrated"));
     submit.disabled = !(played && rated);
-    if (!played) {
+    if (answer) {
+      answer.disabled = !played;
+      submitHint.textContent = !played
+        ? "Submit becomes available once both clips have been played to their end and you have answered."
+        : !rated
+          ? "Both clips have been played. Answer the question to enable Submit."
+          : "Both clips have been played and you have answered. Press Submit to go on.";
+    } else if (!played) {
       submitHint.textContent = "Submit becomes available once every clip has been played to its end and rated.";
     } else if (!rated) {
       submitHint.textContent = "Every clip has been played. Rate each one to enable Submit.";
@@ -169,7 +183,11 @@
     const play = clip.querySelector("button.play");
     const retryButton = clip.querySelector("button.retry");
     const keepButton = clip.querySelector("button.keep");
-    const slider = clip.querySelector('input[type="range"]');
+    // The clip's rating control: a 0-100 slider, five categories, or none (a pair page).
+    const range = clip.querySelector('input[type="range"]');
+    const categories = Array.from(clip.querySelectorAll('input[type="radio"]'));
+    const slider = range || (categories.length ? categoryControl(categories) : null);
+    const ratingLabel = () => (range ? range.value : slider.label());
     const sliderSeq = form.elements["seq_" + letter];
     const output = clip.querySelector("output");
     const status = clip.querySelector(".clip-status");
@@ -194,6 +212,7 @@
     }
 
     function sendSlider() {
+      if (!slider) return;
       clearTimeout(sliderTimer);
       sliderTimer = null;
       sliderSeq.value = report(url, { event: "slider", value: slider.value });
@@ -201,17 +220,17 @@
 
     function rated() {
       clip.classList.remove("unrated");
-      output.textContent = "Rating: " + slider.value;
-      slider.setAttribute("aria-valuetext", slider.value);
-      if (keepButton === document.activeElement) slider.focus();
-      keepButton.hidden = true;
+      output.textContent = "Rating: " + ratingLabel();
+      slider.setAttribute("aria-valuetext", ratingLabel());
+      if (keepButton && keepButton === document.activeElement) slider.focus();
+      if (keepButton) keepButton.hidden = true;
       updateSubmit();
     }
 
     function playedToEnd() {
       clip.classList.add("played");
-      slider.disabled = false;
-      keepButton.hidden = !clip.classList.contains("unrated");
+      if (slider) slider.disabled = false;
+      if (keepButton) keepButton.hidden = !clip.classList.contains("unrated");
       play.textContent = "Replay clip " + letter;
       updateSubmit();
     }
@@ -230,7 +249,7 @@
       playedToEnd();
     }
     const lastSlider = waiting.filter((e) => e.fields.event === "slider").pop();
-    if (lastSlider && lastSlider.fields.seq > (parseInt(clip.dataset.sliderSeq, 10) || 0)) {
+    if (slider && lastSlider && lastSlider.fields.seq > (parseInt(clip.dataset.sliderSeq, 10) || 0)) {
       slider.value = lastSlider.fields.value;
       sliderSeq.value = lastSlider.fields.seq;
       rated();
@@ -276,7 +295,8 @@
       });
       fromStart = true;
       playedToEnd();
-      show("Clip " + letter + " has been played to its end; its slider is enabled.", true);
+      const enabled = answer ? "" : range ? "; its slider is enabled" : "; its rating is enabled";
+      show("Clip " + letter + " has been played to its end" + enabled + ".", true);
     });
     video.addEventListener("error", failed);
     if (sources.length) sources[sources.length - 1].addEventListener("error", failed);
@@ -298,26 +318,61 @@
         once: true,
       });
     });
-    slider.addEventListener("input", () => {
-      rated();
-      clearTimeout(sliderTimer);
-      sliderTimer = setTimeout(sendSlider, SLIDER_DELAY_MS);
-    });
-    slider.addEventListener("pointerup", () => {
-      // A click on the slider where it already stands changes no value but is a rating too.
-      if (slider.disabled || !clip.classList.contains("unrated")) return;
-      rated();
-      sendSlider();
-    });
-    keepButton.addEventListener("click", () => {
-      rated();
-      sendSlider();
-    });
+    if (range) {
+      range.addEventListener("input", () => {
+        rated();
+        clearTimeout(sliderTimer);
+        sliderTimer = setTimeout(sendSlider, SLIDER_DELAY_MS);
+      });
+      range.addEventListener("pointerup", () => {
+        // A click on the slider where it already stands changes no value but is a rating too.
+        if (range.disabled || !clip.classList.contains("unrated")) return;
+        rated();
+        sendSlider();
+      });
+      keepButton.addEventListener("click", () => {
+        rated();
+        sendSlider();
+      });
+    } else if (slider) {
+      categories.forEach((radio) =>
+        radio.addEventListener("change", () => {
+          rated();
+          sendSlider(); // one choice is one report: no drag to wait out
+        }),
+      );
+    }
     return () => {
       if (sliderTimer !== null) sendSlider();
     };
   }
 
+  // Five categories seen through a slider's eyes: value, disabled, label, focus.
+  function categoryControl(radios) {
+    const checked = () => radios.find((radio) => radio.checked);
+    return {
+      get value() {
+        const radio = checked();
+        return radio ? radio.value : "";
+      },
+      set value(value) {
+        radios.forEach((radio) => (radio.checked = radio.value === String(value)));
+      },
+      set disabled(off) {
+        radios.forEach((radio) => (radio.disabled = off));
+      },
+      label() {
+        const radio = checked();
+        return radio ? radio.parentElement.textContent.trim() : "";
+      },
+      setAttribute() {}, // a radio group speaks its own checked label
+      focus() {
+        (checked() || radios[0]).focus();
+      },
+    };
+  }
+
+  if (answer) answer.addEventListener("change", updateSubmit);
   const flushes = clips.map(setUp);
   updateSubmit();
   resendAll(); // what a reload found in the outbox

@@ -130,19 +130,38 @@ def build_experiment(
             pk=pk(100, i), experiment=experiment, key=f"utt-{i:04d}", text=f"phrase number {i}"
         )
         for j, condition in enumerate(conditions):
-            stimulus = Stimulus(
-                pk=pk(200, i * len(conditions) + j), phrase=phrase, condition=condition,
-                duration_s=1.0, frame_count=25,
-            )  # fmt: skip
-            for kind, key in (("mp4", "mp4"), ("webm", "webm"), ("poster", "poster")):
-                with open(clips[key], "rb") as handle:
-                    suffix = Path(clips[key]).suffix
-                    name = default_storage.save(f"stimuli/{stimulus.token}{suffix}", File(handle))
-                getattr(stimulus, kind).name = name
-            stimulus.save()
+            stored_stimulus(clips, phrase, condition, pk=pk(200, i * len(conditions) + j))
     for score in attention_scores:
         add_attention_check(experiment, clips, score)
     return experiment
+
+
+def add_mismatched_twins(experiment, clips) -> list[Condition]:
+    """A speech-appropriateness twin ``<name>_mismatched`` of each of ``experiment``'s
+    conditions, with a stimulus on every phrase whose files are the generated clips (the
+    clip tasks make real ones: evaluation.clips.mismatches)."""
+    twins = []
+    for condition in list(experiment.shown_conditions()):
+        twin = Condition.objects.create(
+            experiment=experiment, name=f"{condition.name}_mismatched", role=condition.role,
+            matched=condition,
+        )  # fmt: skip
+        twins.append(twin)
+        for phrase in experiment.phrases.all():
+            stored_stimulus(clips, phrase, twin)
+    return twins
+
+
+def stored_stimulus(clips, phrase, condition, pk=None) -> Stimulus:
+    """A 1-s stimulus of ``phrase`` and ``condition`` whose files are the generated clips."""
+    stimulus = Stimulus(pk=pk, phrase=phrase, condition=condition, duration_s=1.0, frame_count=25)
+    for kind, key in (("mp4", "mp4"), ("webm", "webm"), ("poster", "poster")):
+        with open(clips[key], "rb") as handle:
+            suffix = Path(clips[key]).suffix
+            name = default_storage.save(f"stimuli/{stimulus.token}{suffix}", File(handle))
+        getattr(stimulus, kind).name = name
+    stimulus.save()
+    return stimulus
 
 
 def add_attention_check(experiment, clips, instructed_score=20, mp4="mp4") -> AttentionCheck:
