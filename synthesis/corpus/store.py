@@ -10,6 +10,8 @@ A corpus is a directory::
 
 The split is 80/10/10 (train/val/test), drawn from a seed over the sorted utterance ids and
 stored in the manifest, so it is the same on every machine and survives adding files elsewhere.
+Utterances cut from one recorded take (records with the same ``take``) are drawn as one, so
+that every piece of a take lands in the same split (:func:`split_groups`).
 
 Corpora are written into a temporary sibling directory and renamed into place at the end, so an
 interrupted build never leaves a half corpus under the final name, and an existing corpus is only
@@ -22,7 +24,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -66,6 +68,18 @@ def split_ids(ids: Iterable[str], seed: int, fractions=SPLIT_FRACTIONS) -> dict[
         "val": sorted(permuted[n_train : n_train + n_val]),
         "test": sorted(permuted[n_train + n_val :]),
     }
+
+
+def split_groups(groups: Mapping[str, str], seed: int) -> dict[str, list[str]]:
+    """:func:`split_ids` drawn over groups: ``groups`` maps each id to its group (the take it
+    was cut from), the groups are split, and every id goes where its group went. When each id
+    is its own group this is exactly :func:`split_ids` over the ids."""
+    by_group = split_ids(set(groups.values()), seed)
+    where = {group: name for name, members in by_group.items() for group in members}
+    split: dict[str, list[str]] = {name: [] for name in SPLITS}
+    for utterance_id, group in groups.items():
+        split[where[group]].append(utterance_id)
+    return {name: sorted(ids) for name, ids in split.items()}
 
 
 @dataclass
@@ -318,7 +332,7 @@ class CorpusWriter:
         if len(set(ids)) != len(ids):
             raise CorpusError("duplicate utterance ids")
         self.records.sort(key=lambda r: r["id"])
-        split = split_ids(ids, split_seed)
+        split = split_groups({r["id"]: r.get("take", r["id"]) for r in self.records}, split_seed)
         manifest = {
             "format": FORMAT,
             **manifest,
