@@ -20,6 +20,14 @@ def positive_float(text: str) -> float:
     return value
 
 
+def non_negative_float(text: str) -> float:
+    """An argparse type: a finite number of at least 0."""
+    value = float(text)
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a number of at least 0, got {text}")
+    return value
+
+
 def progress_bar(total: int, desc: str):
     """A ``progress(done, total)`` callback drawing a tqdm bar on stderr."""
     from tqdm import tqdm

@@ -5,7 +5,9 @@ import sys
 from pathlib import Path
 
 from synthesis import paths
-from synthesis.cli.common import error, positive_int, progress_bar
+from synthesis.cli.common import error, non_negative_float, positive_int, progress_bar
+from synthesis.corpus.cutting import DEFAULT_MIN_SILENCE_S
+from synthesis.corpus.layouts import LAYOUTS
 from synthesis.corpus.store import format_summary
 from synthesis.motion.skeleton import FIND_CHAIN, UNITS_MM
 
@@ -30,9 +32,11 @@ def cmd_corpus_build(args) -> int:
 
 
 def cmd_corpus_import(args) -> int:
+    from synthesis.corpus.cutting import CutRule
     from synthesis.corpus.importer import import_recordings_report
     from synthesis.corpus.store import CorpusError
 
+    cut = CutRule(min_silence_s=args.cut_silence_s or None, sentences=not args.no_sentence_cuts)
     try:
         report = import_recordings_report(
             args.source,
@@ -44,12 +48,15 @@ def cmd_corpus_import(args) -> int:
             trim=args.trim,
             seed=args.seed,
             force=args.force,
+            layout=args.layout,
+            cut=cut,
         )
     except (CorpusError, FileNotFoundError, ValueError) as exc:
         return error(str(exc))
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
         return 0 if report.corpus is not None else 1
+    print(report.format_header())
     for item in report.files:
         if item.imported:
             print(item.describe())
@@ -131,13 +138,37 @@ def register(commands) -> None:
 
     imp = corpus_commands.add_parser(
         "import",
-        help="build a corpus from a folder of recordings (BVH + TextGrid/TSV/CSV/JSON/TXT + WAV)",
-        description="Match files by stem (take01.bvh + take01.TextGrid + take01.wav); the folder is the "
-        "speaker unless speakers.csv (stem,speaker[,style]) says otherwise. Reports, per file, what it "
-        "read (the joints composed for the head, the units, the words' format), what it skipped and "
-        "why, and warnings.",
+        help="build a corpus from a folder of recordings (BVH or SMPL-X + TextGrid/TSV/CSV/JSON/TXT "
+        "+ WAV; BEAT2, GENEA and ZEGGS layouts)",
+        description="Find each take's files by the folder's layout (BEAT2, GENEA / Talking With "
+        "Hands, ZEGGS, or files matched by stem: take01.bvh + take01.TextGrid + take01.wav, the "
+        "folder as the speaker); speakers.csv (stem,speaker[,style]) overrides the speakers. Long "
+        "takes are cut into utterances at silences and sentence ends. Reports the layout, the cut "
+        "rule and, per take, what it read (the joints composed for the head, the units, the words' "
+        "format, the pieces), what it skipped and why, and warnings.",
     )
     imp.add_argument("source", type=Path, help="folder of recordings")
+    imp.add_argument(
+        "--layout",
+        choices=LAYOUTS,
+        default="auto",
+        help="where each take's files are: BEAT2, GENEA / Talking With Hands, ZEGGS, or plain "
+        "(files matched by stem in each folder); default auto: detected from the folder",
+    )
+    imp.add_argument(
+        "--cut-silence-s",
+        type=non_negative_float,
+        default=DEFAULT_MIN_SILENCE_S,
+        metavar="S",
+        help=f"cut takes into utterances at silences of at least S seconds between words "
+        f"(default {DEFAULT_MIN_SILENCE_S:g}; 0: not at silences)",
+    )
+    imp.add_argument(
+        "--no-sentence-cuts",
+        action="store_true",
+        help="do not cut after words that end a sentence (. ? !); with --cut-silence-s 0 every "
+        "take is kept whole",
+    )
     imp.add_argument("--out", type=Path, required=True, help="corpus directory to create")
     imp.add_argument(
         "--joint",
