@@ -42,7 +42,7 @@ def test_each_file_says_what_was_read_and_what_it_warns(folder, tmp_path):
     assert by_stem["bob/take04"].read["words"]["format"] == "table (space-separated)"
     assert report.totals() == {
         "stems": 4, "imported": 4, "skipped": 0, "warnings": 6, "with_audio": 3,
-        "words": 16, "motion_s": 10.0,
+        "words": 16, "motion_s": 10.0, "utterances": 4,
     }  # fmt: skip
     manifest = Corpus.open(tmp_path / "corpus").manifest["import"]
     assert manifest["warnings"]["alice/take02"] and manifest["relative_to"] == "auto"
