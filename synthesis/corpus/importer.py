@@ -493,6 +493,8 @@ def _write_pieces(
             else:
                 written += _write_audio(audio, audio_path, piece.start_s, piece.end_s)
         extra = {"source": relative, "take": take_id}
+        if take.recording is not None:  # a mirror: the same recording, so the same split
+            extra |= {"take": take.recording.replace("/", "-"), "copy_of": take.recording}
         if len(pieces) > 1:
             extra["piece"] = {
                 "index": index,

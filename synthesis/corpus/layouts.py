@@ -13,8 +13,10 @@ or detects which (``auto``, :func:`detect_layout`):
   folders side by side.
 - ``zeggs``: ZEGGS, ``<take>.bvh`` + ``<take>.wav``; no word timings ship with it, so the words
   come from a ``<take>.txt`` transcript through the forced aligner (or from a timing file beside
-  the take); the style from the name (``001_Neutral_0_x_1_0`` is Neutral). Detected by BVH files
-  named that way.
+  the take); the style from the name (``001_Neutral_0_x_1_0`` is Neutral). A mirrored take
+  (``001_Neutral_0_mirror_x_1_0``) is the same recording: it uses the original's WAV and
+  transcript when it has none of its own, and shares its split. Detected by BVH files named
+  that way.
 - ``plain``: files matched by stem in each folder (``take01.bvh`` + ``take01.TextGrid`` +
   ``take01.wav``); the folder is the speaker.
 
@@ -51,6 +53,7 @@ class Take:
     style: str = UNKNOWN
     expected: dict[str, str] = field(default_factory=dict)  # kind -> where the layout looks
     conflicts: list[Path] = field(default_factory=list)  # files of a kind already taken
+    recording: str | None = None  # the label of the take this one copies (a mirror), if any
 
 
 def _files(source: Path) -> list[Path]:
@@ -152,20 +155,30 @@ def _zeggs(source: Path) -> list[Take]:
     for path in _files(source):
         if path.suffix.lower() != ".bvh":
             continue
+        original = path.stem.replace("_mirror_", "_")
+        stems = (path.stem, original)  # a mirror's own files first, then the original's
         files = {"motion": path}
-        if found := _beside(path.parent, path.stem, (".textgrid", ".tsv", ".csv", ".json")):
-            files["timings"] = found
-        if found := _beside(path.parent, path.stem, (".txt",)):
-            files["transcript"] = found
-        if found := _beside(path.parent, path.stem, AUDIO_SUFFIXES):
-            files["audio"] = found
+        wanted = {
+            "timings": (".textgrid", ".tsv", ".csv", ".json"),
+            "transcript": (".txt",),
+            "audio": AUDIO_SUFFIXES,
+        }
+        for kind, suffixes in wanted.items():
+            candidates = (_beside(path.parent, stem, suffixes) for stem in stems)
+            if found := next((f for f in candidates if f is not None), None):
+                files[kind] = found
         name = ZEGGS_NAME.match(path.stem)
-        style = name.group(1) if name else UNKNOWN
-        expected = {"transcript": f"{path.stem}.txt"}
-        speaker = _folder_speaker(source, path.parent)
-        takes.append(
-            Take(_label(source, path.parent, path.stem), path.stem, files, speaker, style, expected)
+        take = Take(
+            _label(source, path.parent, path.stem),
+            path.stem,
+            files,
+            _folder_speaker(source, path.parent),
+            name.group(1) if name else UNKNOWN,
+            {"transcript": f"{original}.txt"},
         )
+        if original != path.stem:
+            take.recording = _label(source, path.parent, original)
+        takes.append(take)
     return takes
 
 

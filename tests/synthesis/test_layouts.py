@@ -202,16 +202,18 @@ ZEGGS_TEXT = "Yes, I think so. We should go home now."
 
 @pytest.fixture
 def zeggs(tmp_path):
-    """Two ZEGGS takes spoken by eSpeak NG; only the first has its transcript beside it."""
+    """Two ZEGGS takes spoken by eSpeak NG, only the first with its transcript beside it, and
+    the first's mirror (its BVH alone: it uses the first's audio and transcript)."""
     from synthesis.words.tts import speak
 
     root = tmp_path / "zeggs"
     root.mkdir()
     speech = speak(ZEGGS_TEXT)
     joints = upper_body("ZXY", scale=0.1)
-    for stem in ("001_Neutral_0_x_1_0", "011_Happy_0_x_1_0"):
-        speech.write_wav(root / f"{stem}.wav")
-        duration_s = len(speech.samples) / speech.sample_rate
+    duration_s = len(speech.samples) / speech.sample_rate
+    for stem in ("001_Neutral_0_x_1_0", "011_Happy_0_x_1_0", "001_Neutral_0_mirror_x_1_0"):
+        if "mirror" not in stem:
+            speech.write_wav(root / f"{stem}.wav")
         values, _, _ = random_frames(joints, n_frames=round(duration_s * FPS))
         (root / f"{stem}.bvh").write_text(bvh_text(joints, values, frame_time_s=1 / FPS))
     (root / "001_Neutral_0_x_1_0.txt").write_text(ZEGGS_TEXT + "\n")
@@ -235,22 +237,27 @@ def test_zeggs_words_come_from_the_aligner_and_a_take_without_transcript_is_skip
     from synthesis.corpus.store import Corpus
 
     corpus = Corpus.open(tmp_path / "c")
-    first, second = corpus.utterances
+    first, second = corpus["001_Neutral_0_x_1_0-01"], corpus["001_Neutral_0_x_1_0-02"]
     assert first.transcript == "yes i think so" and second.transcript == "we should go home now"
     assert first.style == "Neutral" and second.words[0].start_s < 0.6
+    # The mirror is the same recording: the original's words, and the original's split.
+    mirror = corpus["001_Neutral_0_mirror_x_1_0-02"]
+    assert mirror.words == second.words and mirror.extra["take"] == "001_Neutral_0_x_1_0"
+    split_of = {u.id: name for name in ("train", "val", "test") for u in corpus.split(name)}
+    assert len({split_of[u.id] for u in corpus.utterances}) == 1
 
 
 def test_zeggs_from_the_command_line_prints_the_layout_and_the_skip(zeggs, tmp_path, capsys):
     assert cli(["corpus", "import", str(zeggs), "--out", str(tmp_path / "c")]) == 0
     out, err = capsys.readouterr()
-    assert out.startswith("layout zeggs (2 of 2 BVH files named as ZEGGS names them)")
+    assert out.startswith("layout zeggs (3 of 3 BVH files named as ZEGGS names them)")
     assert "takes cut at silences of at least 0.5 s and after words that end a sentence" in out
     assert "skipped 011_Happy_0_x_1_0: no words: no transcript" in err
-    assert "1 imported, 1 skipped" in out and "; 2 utterances" in out
+    assert "2 imported, 1 skipped" in out and "; 4 utterances" in out
     argv = ["corpus", "import", str(zeggs), "--out", str(tmp_path / "c"), "--force"]
     assert cli([*argv, "--no-sentence-cuts"]) == 0
     out = capsys.readouterr().out
-    assert "takes cut at silences of at least 0.5 s;" in out and "; 1 utterances" in out
+    assert "takes cut at silences of at least 0.5 s;" in out and "; 2 utterances" in out
 
 
 # -- detection ------------------------------------------------------------------------------------
