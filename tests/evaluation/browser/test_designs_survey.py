@@ -7,8 +7,8 @@ from playwright.sync_api import expect
 
 from evaluation.models import Experiment, PairAnswer, Participant, Rating, Response
 from tests.evaluation.browser.conftest import FIRST_PK
-from tests.evaluation.browser.test_accessibility import AXE, violations
 from tests.evaluation.browser.survey_steps import clip_state, open_survey
+from tests.evaluation.browser.test_accessibility import AXE, violations
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
