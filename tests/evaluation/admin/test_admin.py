@@ -60,3 +60,13 @@ def test_the_experiment_page_shows_its_participant_link_and_prolifics_urls(clien
         '<code id="completion-url">https://app.prolific.com/submissions/complete?cc=ABC123'
         in content
     )
+
+
+def test_an_experiments_design_is_fixed_once_anyone_has_answered(client, participant):
+    client.force_login(User.objects.create_superuser("admin", "admin@example.org", "pw"))
+    page = f"/admin/evaluation/experiment/{participant.experiment.pk}/change/"
+    assert 'name="design"' in client.get(page).content.decode()
+    client.post(f"/p/{participant.code}/page/1/", watch_and_rate(participant, 1))
+    assert participant.experiment.has_responses()
+    content = client.get(page).content.decode()
+    assert 'name="design"' not in content and "MUSHRA-style" in content

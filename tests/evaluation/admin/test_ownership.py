@@ -109,7 +109,8 @@ def test_a_new_experiment_is_its_makers(client, other_researcher):
     answer = client.post(
         reverse("admin:evaluation_experiment_add"),
         {
-            "slug": "new-one", "title": "New one", "scale": "study", "slider_start": "50",
+            "slug": "new-one", "title": "New one", "design": "mushra", "scale": "study",
+            "slider_start": "50",
             "phrases_per_participant": "9", "status": "draft", "created_at_0": "2026-12-24",
             "created_at_1": "10:00:00", "attention_tolerance": "10",
             "conditions-TOTAL_FORMS": "0", "conditions-INITIAL_FORMS": "0",
