@@ -6,12 +6,16 @@ stores it. File paths are relative to the manifest's folder or absolute::
     {
       "slug": "my-experiment",           the experiment's name in URLs and commands (SLUG_PATTERN)
       "title": "Head Motion Survey",
+      "design": "mushra",                optional: one of DESIGNS (default "mushra")
       "instructions": "...",             optional
       "score_bands": "study",            optional: a scale of stimuli.scales (default "study")
       "slider_start": 50,                optional: where each slider starts, 0-100 (default 50)
       "phrases_per_participant": 9,      1 to the number of phrases
       "completion_url": "https://...",   optional: the return link, "{code}" is the completion code
       "conditions": [{"name": "ground_truth", "role": "reference"}, ...],   1 to 26; ROLES
+                                         a speech-appropriateness twin names its condition:
+                                         {"name": "rnn_mismatched", "role": "system",
+                                          "mismatched_of": "rnn"}
       "phrases": [{
         "key": "spk02-00001", "text": "...",
         "timings": [["word", start_s, end_s], ...],   in order, non-overlapping
@@ -35,6 +39,8 @@ from pathlib import Path
 from stimuli.scales import SCALES
 
 ROLES = ("reference", "system", "anchor")
+# What a page asks (docs/designs.md); the app's Experiment.Design has the same values.
+DESIGNS = ("mushra", "pairwise", "appropriateness", "acr")
 MEDIA_KINDS = ("mp4", "webm", "poster")
 SLUG_PATTERN = re.compile(r"^[-a-zA-Z0-9_]{1,80}$")
 
@@ -76,6 +82,9 @@ class ManifestSpec:
     conditions: list[tuple[str, str]]  # (name, role) in the order given
     phrases: list[PhraseSpec] = field(default_factory=list)
     source: str = ""  # where the stimuli came from, for people reading the file (not stored)
+    design: str = "mushra"  # one of DESIGNS
+    # {twin condition: the condition it is the mismatched version of} (speech appropriateness)
+    mismatched_of: dict[str, str] = field(default_factory=dict)
 
 
 def read_manifest(path: Path) -> ManifestSpec:
@@ -139,6 +148,13 @@ def manifest_dict(spec: ManifestSpec, folder: Path) -> dict:
         }
 
     optional = {"completion_url": spec.completion_url, "source": spec.source}
+    if spec.design != "mushra":
+        optional["design"] = spec.design
+
+    def condition(name: str, role: str) -> dict:
+        twin_of = spec.mismatched_of.get(name)
+        return {"name": name, "role": role} | ({"mismatched_of": twin_of} if twin_of else {})
+
     return {
         "slug": spec.slug,
         "title": spec.title,
@@ -146,7 +162,7 @@ def manifest_dict(spec: ManifestSpec, folder: Path) -> dict:
         "score_bands": spec.scale,
         "slider_start": spec.slider_start,
         "phrases_per_participant": spec.phrases_per_participant,
-        "conditions": [{"name": name, "role": role} for name, role in spec.conditions],
+        "conditions": [condition(name, role) for name, role in spec.conditions],
         "phrases": [phrase(p) for p in spec.phrases],
         **{key: value for key, value in optional.items() if value},
     }
@@ -200,6 +216,9 @@ class _Checker:
         slug = self.typed(data, "slug", str, "", "")
         if slug and not SLUG_PATTERN.match(slug):
             self.problem("slug", f"use letters, digits, '-' and '_' only (1-80), got {slug!r}")
+        design = self.typed(data, "design", str, "", "mushra", required=False)
+        if design not in DESIGNS:
+            self.problem("design", f"must be one of {', '.join(DESIGNS)}, got {design!r}")
         scale = self.typed(data, "score_bands", str, "", "study", required=False)
         if scale not in SCALES:
             self.problem("score_bands", f"must be one of {', '.join(SCALES)}, got {scale!r}")
@@ -211,6 +230,7 @@ class _Checker:
         if url and not re.match(r"^https?://", url):
             self.problem("completion_url", f"must start with http:// or https://, got {url!r}")
         conditions = self.conditions(data.get("conditions"))
+        mismatched_of = self.twins(data.get("conditions"), [name for name, _ in conditions])
         phrases = self.phrases(data.get("phrases"), [name for name, _ in conditions])
         if phrases and not 1 <= per_participant <= len(phrases):
             self.problem(
@@ -228,7 +248,31 @@ class _Checker:
             conditions=conditions,
             phrases=phrases,
             source=self.typed(data, "source", str, "", "", required=False),
+            design=design,
+            mismatched_of=mismatched_of,
         )
+
+    def twins(self, items, names: list[str]) -> dict[str, str]:
+        """``{twin: condition}`` from the conditions' ``mismatched_of`` (each condition has one
+        twin at most, and a twin is no condition's)."""
+        result = {}
+        for i, item in enumerate(items if isinstance(items, list) else []):
+            if not isinstance(item, dict) or "mismatched_of" not in item:
+                continue
+            where, name = f"conditions[{i}].mismatched_of", item.get("name")
+            of = self.typed(item, "mismatched_of", str, f"conditions[{i}].", "")
+            if of and of not in names:
+                self.problem(where, f"no condition named {of!r}")
+            elif of == name:
+                self.problem(where, "a condition cannot be its own mismatched version")
+            elif of in result.values():
+                self.problem(where, f"{of!r} already has a mismatched version")
+            elif of:
+                result[name] = of
+        for twin, of in result.items():
+            if of in result:
+                self.problem(f"conditions: {twin}", f"{of!r} is itself a mismatched version")
+        return result
 
     def conditions(self, items) -> list[tuple[str, str]]:
         if not isinstance(items, list) or not items:

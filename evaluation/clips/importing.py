@@ -48,6 +48,7 @@ def _create(spec: ManifestSpec, *, open_now: bool, replace: bool) -> Experiment:
         slug=spec.slug,
         code=code or ordering.new_token(),
         title=spec.title,
+        design=spec.design,
         instructions=spec.instructions,
         scale=spec.scale,
         slider_start=spec.slider_start,
@@ -55,6 +56,11 @@ def _create(spec: ManifestSpec, *, open_now: bool, replace: bool) -> Experiment:
         completion_url=spec.completion_url,
         status=Experiment.Status.OPEN if open_now else Experiment.Status.DRAFT,
     )
-    for name, role in spec.conditions:
-        Condition.objects.create(experiment=experiment, name=name, role=role)
+    created = {
+        name: Condition.objects.create(experiment=experiment, name=name, role=role)
+        for name, role in spec.conditions
+    }
+    for twin, matched in spec.mismatched_of.items():
+        created[twin].matched = created[matched]
+        created[twin].save(update_fields=["matched"])
     return experiment

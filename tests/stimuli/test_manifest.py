@@ -111,6 +111,15 @@ def test_empty_optional_fields_are_left_out(folder, audio):
     assert read_manifest(write_manifest(folder / "manifest.json", spec)) == spec
 
 
+def test_a_design_and_its_mismatched_twins_read_back(folder, audio):
+    spec = make_spec(folder, audio, design="appropriateness", mismatched_of={"anchor": "rnn"})
+    data = manifest_dict(spec, folder)
+    assert data["design"] == "appropriateness"
+    assert data["conditions"][2] == {"name": "anchor", "role": "anchor", "mismatched_of": "rnn"}
+    assert read_manifest(write_manifest(folder / "manifest.json", spec)) == spec
+    assert "design" not in manifest_dict(make_spec(folder, audio), folder)  # MUSHRA: the default
+
+
 def bad_slug(spec):
     spec.slug = "head motion"
     return "slug: use letters, digits, '-' and '_' only (1-80), got 'head motion'"
@@ -156,11 +165,32 @@ def overlapping_timings(spec):
     return "phrases[0].timings[1]: times must be in order and non-overlapping"
 
 
+def bad_design(spec):
+    spec.design = "likert"
+    return "design: must be one of mushra, pairwise, appropriateness, acr, got 'likert'"
+
+
+def twin_of_nobody(spec):
+    spec.mismatched_of = {"anchor": "nobody"}
+    return "conditions[2].mismatched_of: no condition named 'nobody'"
+
+
+def twin_of_itself(spec):
+    spec.mismatched_of = {"anchor": "anchor"}
+    return "conditions[2].mismatched_of: a condition cannot be its own mismatched version"
+
+
+def twin_of_a_twin(spec):
+    spec.mismatched_of = {"rnn": "ground_truth", "anchor": "rnn"}
+    return "conditions: anchor: 'rnn' is itself a mismatched version"
+
+
 @pytest.mark.parametrize(
     "spoil",
     [
         bad_slug, bad_role, bad_scale, bad_slider, too_many_per_participant, missing_file,
-        missing_condition, duplicate_key, overlapping_timings,
+        missing_condition, duplicate_key, overlapping_timings, bad_design, twin_of_nobody,
+        twin_of_itself, twin_of_a_twin,
     ],
 )  # fmt: skip
 def test_the_writer_refuses_what_the_reader_refuses_and_writes_nothing(folder, audio, spoil):

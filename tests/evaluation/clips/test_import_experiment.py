@@ -240,3 +240,15 @@ def test_replace_is_refused_once_the_experiment_has_responses(tmp_path, clips):
     with pytest.raises(CommandError, match="already has responses"):
         run_import(path, "--replace")
     assert Experiment.objects.get().pk == experiment.pk
+
+
+def test_a_manifest_sets_the_design_and_the_mismatched_twins(tmp_path, clips, media_root):
+    data = manifest_data(clips, design="appropriateness")
+    data["conditions"][3]["mismatched_of"] = "rnn"  # encoder_decoder stands in for a twin
+    run_import(write_manifest(tmp_path, data))
+    experiment = Experiment.objects.get()
+    assert experiment.design == "appropriateness"
+    twin = experiment.conditions.get(name="encoder_decoder")
+    assert twin.matched == experiment.conditions.get(name="rnn")
+    assert [c.name for c in experiment.shown_conditions()] == ["ground_truth", "rnn", "random_rnn"]
+    assert Condition.objects.filter(matched__isnull=False).count() == 1
