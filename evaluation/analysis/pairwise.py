@@ -1,8 +1,8 @@
 """Pairwise preference between conditions, as the GENEA challenges analyse it; no Django.
 
 The first part of issue 23's pairwise design: the statistics over its answers and the draw of
-its pairs, as plain functions. The survey page, the clips and the report section that use them
-are not built yet (docs/designs.md says what is there).
+its pairs, as plain functions. The report section over them is
+:mod:`evaluation.analysis.pairwise_report` (docs/designs.md says what else is there).
 
 **Answers.** A participant sees two clips of one phrase, ``left`` and ``right`` (two
 conditions), and answers on five points: +2 left much better, +1 left better, 0 no preference,
@@ -182,30 +182,71 @@ def bootstrap_strengths(
     """Percentile intervals of each condition's strength over ``n_resamples`` resamples of the
     participants (``participant`` of each answer row), with replacement, seeded; and how many
     resamples had no finite fit and were left out (a resample that drew only people who never
-    preferred some condition)."""
-    import choix
+    preferred some condition).
 
+    Every resample is fitted at once (:func:`_fit_counts`, Newton's method on the win counts,
+    the same maximum as :func:`bradley_terry` finds): a loop of choix fits took 1.06 s per 1,000
+    resamples of 20 participants x 12 answers, 10.6 s for the default 10,000 on a report page."""
     index = {c: i for i, c in enumerate(conditions)}
-    by_participant: dict[Hashable, list] = {}
+    n = len(conditions)
+    by_participant: dict[Hashable, np.ndarray] = {}
     for row in answers:
-        by_participant.setdefault(row["participant"], []).extend(_wins([row], index))
+        counts = by_participant.setdefault(row["participant"], np.zeros((n, n)))
+        for winner, loser in _wins([row], index):
+            counts[winner, loser] += 1
     people = list(by_participant)
+    if not people:
+        raise NoFit("no answers to resample")
+    per_person = np.array([by_participant[p] for p in people]).reshape(len(people), n * n)
     rng = np.random.default_rng(seed)
-    draws, failed = [], 0
-    for _ in range(n_resamples):
+    drawn = np.zeros((n_resamples, len(people)))
+    for r in range(n_resamples):
         chosen = rng.integers(0, len(people), len(people))
-        wins = [w for i in chosen for w in by_participant[people[i]]]
-        if not _connected_both_ways(wins, len(conditions)):
-            failed += 1
-            continue
-        fit = choix.ilsr_pairwise(len(conditions), wins, alpha=0.0, tol=1e-10, max_iter=10_000)
-        draws.append(fit - fit.mean())
-    if not draws:
+        drawn[r] = np.bincount(chosen, minlength=len(people))
+    wins = (drawn @ per_person).reshape(n_resamples, n, n)  # (R, n, n): wins[r, i, j] i beat j
+    finite = _strongly_connected(wins)
+    if not finite.any():
         raise NoFit("no resample of the participants had a finite fit")
-    draws = np.array(draws)
+    draws = _fit_counts(wins[finite])
     tail = (1 - confidence) / 2 * 100
     low, high = np.percentile(draws, [tail, 100 - tail], axis=0)
-    return {c: Interval(float(low[i]), float(high[i])) for c, i in index.items()}, failed
+    intervals = {c: Interval(float(low[i]), float(high[i])) for c, i in index.items()}
+    return intervals, int((~finite).sum())
+
+
+def _strongly_connected(wins: np.ndarray) -> np.ndarray:
+    """For each (n, n) win-count matrix of ``wins`` (R, n, n), whether every condition reaches
+    every other along "beat" edges (:func:`_connected_both_ways`, for a batch)."""
+    n = wins.shape[-1]
+    reach = (wins > 0) | np.eye(n, dtype=bool)
+    for _ in range(max(1, math.ceil(math.log2(max(n, 2))))):
+        reach = (reach.astype(np.int64) @ reach.astype(np.int64)) > 0
+    return reach.all(axis=(1, 2))
+
+
+def _fit_counts(wins: np.ndarray, tol: float = 1e-11, max_iter: int = 200) -> np.ndarray:
+    """Bradley-Terry strengths, centred, for each (n, n) win-count matrix of ``wins`` (R, n, n)
+    with a finite maximum, by Newton's method on the concave log-likelihood (the first strength
+    held at 0 while fitting). Steps are capped at 2 log units, so that a fit far from 0 does
+    not overshoot; raises RuntimeError if some fit has not converged in ``max_iter`` steps."""
+    n_fits, n, _ = wins.shape
+    matches = wins + wins.transpose(0, 2, 1)  # (R, n, n): comparisons of i and j
+    won = wins.sum(axis=2)  # (R, n)
+    strengths = np.zeros((n_fits, n))
+    for _ in range(max_iter):
+        p = 1 / (1 + np.exp(strengths[:, None, :] - strengths[:, :, None]))  # (R, n, n) i beats j
+        gradient = won - (matches * p).sum(axis=2)  # (R, n)
+        weight = matches * p * (1 - p)  # (R, n, n)
+        curvature = np.einsum("rij->ri", weight)[:, :, None] * np.eye(n) - weight  # -Hessian
+        step = np.linalg.solve(curvature[:, 1:, 1:], gradient[:, 1:, None])[..., 0]  # (R, n-1)
+        largest = np.abs(step).max(axis=1, keepdims=True)
+        step = step * np.minimum(1.0, 2.0 / np.maximum(largest, 1e-300))
+        strengths[:, 1:] += step
+        if largest.max() < tol:
+            break
+    else:
+        raise RuntimeError("a Bradley-Terry fit did not converge")
+    return strengths - strengths.mean(axis=1, keepdims=True)
 
 
 def pair_schedule(
