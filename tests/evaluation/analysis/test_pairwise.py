@@ -122,6 +122,41 @@ def test_bootstrap_intervals_are_seeded_and_hold_the_estimate():
         assert first[condition].low < estimate[condition] < first[condition].high
 
 
+def test_the_bootstrap_fits_each_resample_as_a_loop_of_choix_fits_does():
+    import choix
+
+    answers = simulated(15, 12, seed=8)
+    intervals, failed = pairwise.bootstrap_strengths(answers, CONDITIONS, n_resamples=300, seed=4)
+    # The same resamples (the same draws of the same generator), each fitted by choix's I-LSR.
+    index = {c: i for i, c in enumerate(CONDITIONS)}
+    wins_of = {}
+    for answer in answers:
+        wins_of.setdefault(answer["participant"], []).extend(pairwise._wins([answer], index))
+    people, rng, fits = list(wins_of), np.random.default_rng(4), []
+    for _ in range(300):
+        chosen = rng.integers(0, len(people), len(people))
+        wins = [w for i in chosen for w in wins_of[people[i]]]
+        fit = choix.ilsr_pairwise(len(CONDITIONS), wins, alpha=0.0, tol=1e-12, max_iter=10_000)
+        fits.append(fit - fit.mean())
+    low, high = np.percentile(np.array(fits), [2.5, 97.5], axis=0)
+    assert failed == 0
+    assert [intervals[c].low for c in CONDITIONS] == pytest.approx(list(low), abs=1e-8)
+    assert [intervals[c].high for c in CONDITIONS] == pytest.approx(list(high), abs=1e-8)
+
+
+def test_a_resample_without_a_finite_fit_is_left_out_and_counted():
+    # Participant 0 alone never lets "encdec" win: a resample of only them has no finite fit.
+    answers = [
+        {"participant": 0, "left": a, "right": b, "answer": 1}
+        for a, b in combinations(CONDITIONS, 2)
+    ] + [
+        {"participant": 1, "left": a, "right": b, "answer": -1}
+        for a, b in combinations(CONDITIONS, 2)
+    ]
+    _, failed = pairwise.bootstrap_strengths(answers, CONDITIONS, n_resamples=400, seed=1)
+    assert 150 < failed < 250  # a resample of two draws one person twice half the time
+
+
 @pytest.mark.slow
 def test_simulated_participants_preferences_are_recovered():
     # The true strengths inside their 95 % intervals, and the true order from the estimates,
