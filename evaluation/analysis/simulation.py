@@ -1,4 +1,4 @@
-"""Simulated raters with known condition effects, for the demo's report; no Django.
+"""Simulated raters with known condition effects, for the demo's report and the tests; no Django.
 
 SIMULATED DATA: nothing here comes from a person. A simulated participant's score for a clip is
 ``mean[condition] + participant offset + noise``, rounded and clipped to 0-100, where the offset
@@ -7,12 +7,21 @@ and the noise (SD ``noise_sd``) is drawn per rating. ``low_reference`` of them a
 reference condition ``low_reference_drop`` points lower, as the two raters the study removed
 "due to giving very low scores to the ground truth head motion" (section 5.2), so that the
 screening rules have someone to find.
+
+The pair designs have their own: :func:`simulate_pair_answers` answers pairwise pages whose
+preferences follow known Bradley-Terry strengths, and :func:`simulate_appropriateness_answers`
+answers speech-appropriateness pages with a known chance, per condition, of preferring the
+matched clip. Their rows have the keys of :meth:`evaluation.models.Experiment.pair_rows` that the
+reports read, and ``simulated`` set: they are SIMULATED answers, never people's.
 """
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from evaluation.analysis import appropriateness, pairwise
 
 # In the order of the study's Table 5.2: ground truth > rnn > random-word rnn > encoder-decoder.
 DEFAULT_MEANS = {"ground_truth": 69.0, "rnn": 55.0, "random_rnn": 47.0, "encoder_decoder": 38.0}
@@ -62,3 +71,81 @@ def simulate_pages(
             scores[name] = int(np.clip(round(value), 0, 100))
         pages.append(SimulatedPage(scores, float(rng.uniform(3.0, 20.0))))
     return pages
+
+
+def simulate_pair_answers(
+    strengths: Mapping[str, float],
+    n_participants: int,
+    n_pages: int,
+    seed: int,
+    no_preference: float = 0.15,
+) -> list[dict]:
+    """SIMULATED pairwise answers: each of ``n_participants`` gets ``n_pages`` pages drawn as the
+    survey draws them (:func:`evaluation.analysis.pairwise.pair_schedule`); on a page the answer
+    is 0 ("no preference") with probability ``no_preference``, else the left clip is preferred
+    with the Bradley-Terry probability ``1 / (1 + exp(s_right - s_left))`` of ``strengths``
+    (natural log scale), as +-1 or +-2 with equal chance."""
+    rng = np.random.default_rng(seed)
+    conditions = list(strengths)
+    rows = []
+    for person in range(n_participants):
+        pages = pairwise.pair_schedule(conditions, n_pages, int(rng.integers(2**32)))
+        for page, (left, right) in enumerate(pages, start=1):
+            if rng.random() < no_preference:
+                answer = 0
+            else:
+                p_left = 1 / (1 + math.exp(strengths[right] - strengths[left]))
+                answer = (1 if rng.random() < p_left else -1) * int(rng.integers(1, 3))
+            rows.append(_pair_row(person, page, left, right, answer))
+    return rows
+
+
+def simulate_appropriateness_answers(
+    matched_preference: Mapping[str, float],
+    n_participants: int,
+    n_pages: int,
+    seed: int,
+    no_difference: float = 0.2,
+) -> list[dict]:
+    """SIMULATED speech-appropriateness answers: each of ``n_participants`` gets ``n_pages``
+    pages drawn as the survey draws them (:func:`evaluation.analysis.appropriateness.page_schedule`),
+    each a condition's matched clip against its mismatched twin (``<name>_mismatched``); the
+    answer is 0 with probability ``no_difference``, else the matched clip is preferred with
+    probability ``matched_preference[condition]``, as +-1 or +-2 with equal chance. The true
+    mean appropriateness score is :func:`expected_mas`."""
+    rng = np.random.default_rng(seed)
+    conditions = list(matched_preference)
+    rows = []
+    for person in range(n_participants):
+        pages = appropriateness.page_schedule(conditions, n_pages, int(rng.integers(2**32)))
+        for page, (condition, side) in enumerate(pages, start=1):
+            if rng.random() < no_difference:
+                score = 0
+            else:
+                sign = 1 if rng.random() < matched_preference[condition] else -1
+                score = sign * int(rng.integers(1, 3))
+            twin = f"{condition}_mismatched"
+            left, right = (condition, twin) if side == "left" else (twin, condition)
+            answer = score if side == "left" else -score
+            row = _pair_row(person, page, left, right, answer)
+            rows.append(row | {"condition": condition, "matched_side": side, "score": score})
+    return rows
+
+
+def expected_mas(matched_preference: float, no_difference: float = 0.2) -> float:
+    """The mean appropriateness score that :func:`simulate_appropriateness_answers` draws around:
+    a preference of 1 or 2 points (1.5 on average) in a share ``1 - no_difference`` of answers,
+    for the matched clip with probability ``matched_preference``."""
+    return (1 - no_difference) * (2 * matched_preference - 1) * 1.5
+
+
+def _pair_row(person: int, page: int, left: str, right: str, answer: int) -> dict:
+    return {
+        "participant": f"simulated-{person:03d}",
+        "simulated": True,
+        "phrase": f"phrase-{page:02d}",
+        "position": page,
+        "left": left,
+        "right": right,
+        "answer": answer,
+    }
