@@ -128,3 +128,59 @@ def time_on_page_plot(seconds: Sequence[float], caption: str, bins: int = 20) ->
     axes.set_ylabel("pages")
     axes.set_title(f"Time on page ({len(values)} pages)")
     return _svg(figure, caption)
+
+
+def win_matrix_plot(
+    conditions: Sequence, share: Sequence[Sequence[float]], counts: Sequence[Sequence[int]],
+    caption: str,
+) -> str:  # fmt: skip
+    """A heat map of a pairwise design's win rates: the cell in row ``a`` and column ``b`` is
+    ``share[a][b]``, the share of the answers with a preference comparing ``a`` and ``b`` in
+    which ``a`` was preferred, labelled with it in per cent and ``counts[a][b]``, the number of
+    those answers. The diagonal and pairs with no preference given stay blank (NaN)."""
+    values = np.asarray(share, dtype=float)
+    labels = [str(c) for c in conditions]
+    figure = _figure(max(5.5, 1.1 * len(labels) + 3), max(4.5, 0.9 * len(labels) + 2.5))
+    axes = figure.add_subplot()
+    image = axes.imshow(np.ma.masked_invalid(values), cmap="RdBu", vmin=0.0, vmax=1.0)
+    for i in range(len(labels)):
+        for j in range(len(labels)):
+            if np.isfinite(values[i, j]):
+                text = f"{values[i, j]:.0%}\n(n = {counts[i][j]})"
+                colour = "white" if abs(values[i, j] - 0.5) > 0.3 else "black"
+                axes.text(j, i, text, ha="center", va="center", fontsize=8, color=colour)
+    axes.set_xticks(range(len(labels)), labels, rotation=30, ha="right")
+    axes.set_yticks(range(len(labels)), labels)
+    axes.set_xlabel("against (column)")
+    axes.set_ylabel("preferred (row)")
+    axes.set_title("Win rate: share of answers with a preference in which the row was preferred")
+    figure.colorbar(image, ax=axes, fraction=0.046, pad=0.04)
+    return _svg(figure, caption)
+
+
+def interval_plot(
+    labels: Sequence, estimates: Sequence[float], lows: Sequence[float],
+    highs: Sequence[float], caption: str, ylabel: str, title: str,
+    ylim: tuple[float, float] | None = None, line_at: float | None = None,
+) -> str:  # fmt: skip
+    """One point per label at its estimate with its interval ``[low, high]`` as an error bar
+    (none where the interval is undefined), in the order given; ``line_at`` draws a dashed
+    reference line (0 for a score centred on "no difference")."""
+    estimates = np.asarray(estimates, dtype=float)
+    lows, highs = np.asarray(lows, dtype=float), np.asarray(highs, dtype=float)
+    defined = np.isfinite(lows) & np.isfinite(highs)
+    below = np.where(defined, estimates - lows, 0.0)
+    above = np.where(defined, highs - estimates, 0.0)
+    figure = _figure(max(6.0, 1.0 * len(labels) + 3), 4.5)
+    axes = figure.add_subplot()
+    x = np.arange(len(labels))
+    axes.errorbar(x, estimates, yerr=[below, above], fmt="s", capsize=5, color="tab:blue")
+    if line_at is not None:
+        axes.axhline(line_at, color="grey", linestyle="--", linewidth=1)
+    axes.set_xticks(x, [str(label) for label in labels], rotation=30, ha="right")
+    if ylim is not None:
+        axes.set_ylim(*ylim)
+    axes.set_xlim(-0.5, len(labels) - 0.5)
+    axes.set_ylabel(ylabel)
+    axes.set_title(title)
+    return _svg(figure, caption)

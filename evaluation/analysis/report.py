@@ -20,6 +20,7 @@ from evaluation.analysis.population import Population
 from evaluation.analysis.statistics import Ratings, Report, report, sample_caption
 
 MIN_PARTICIPANTS = 2
+ACR_SCALE = "single stimulus, five categories: 5 Excellent, 4 Good, 3 Fair, 2 Poor, 1 Bad"
 
 
 @dataclass(frozen=True)
@@ -58,12 +59,14 @@ class ScreeningSettings:
         return rules
 
 
-def ratings_from_rows(rows: Sequence[Mapping]) -> Ratings:
+def ratings_from_rows(rows: Sequence[Mapping], conditions: Sequence[Hashable] = ()) -> Ratings:
     """The statistics' table: participant code, phrase key, condition name, score.
 
-    Roles come from the rows; conditions keep the order in which they first appear.
+    Roles come from the rows; conditions come in the order of ``conditions`` (the experiment's
+    order), then any other in the order in which they first appear.
     """
-    roles = {row["condition"]: row["role"] for row in rows}
+    found = {row["condition"]: row["role"] for row in rows}
+    roles = {c: found[c] for c in conditions if c in found} | found
     return Ratings.from_records(rows, roles=roles)
 
 
@@ -177,6 +180,7 @@ class ResultsReport:
     attention: dict[Hashable, str] = field(default_factory=dict)  # participant -> answers
     population: str = ""  # who the report covers, in words (Population.describe)
     left_out: str = ""  # who rated but is outside the population, in words ("" for no one)
+    design: str = "mushra"  # "acr": the same statistics over five categories (opinion_report)
 
     @property
     def n_kept(self) -> int:
@@ -214,26 +218,21 @@ def build_report(
     attention_rows: Sequence[Mapping] = (),
     population: Population | None = None,
     left_out: str = "",
+    conditions: Sequence[Hashable] = (),
 ) -> ResultsReport:
     """The whole report over ``rows`` and the attention checks' ``attention_rows`` (see
     :func:`attention_outcome` and the module docstring). ``population`` is who the rows were
     chosen from (:class:`Population`), said in every caption; ``left_out`` says who rated and is
-    not among them."""
-    ratings = ratings_from_rows(rows)
+    not among them; ``conditions`` (names) give the order of the conditions."""
+    ratings = ratings_from_rows(rows, conditions)
     simulated = {row["participant"] for row in rows if row.get("simulated")}
     attention = attention_outcome(attention_rows, settings.attention_tolerance)
     found, notes = exclusions(ratings, settings, attention)
     excluded = excluded_by(found)
     kept = ratings.without(excluded)
     who = population.describe() if population is not None else ""
-    note = "; ".join(x for x in (who, _data_note(len(simulated), len(ratings.participants))) if x)
-    notices = []
-    if simulated:
-        notices.append(
-            f"{len(simulated)} of {len(ratings.participants)} participants are SIMULATED "
-            "(manage.py simulate_participants), not people: these figures show the method, "
-            "not a result."
-        )
+    note = "; ".join(x for x in (who, data_note(len(simulated), len(ratings.participants))) if x)
+    notices = [simulated_notice(len(simulated), len(ratings.participants))] if simulated else []
     before, after, errors = None, None, {}
     if len(ratings.participants) < MIN_PARTICIPANTS:
         notices.append(
@@ -275,12 +274,22 @@ def build_report(
     )
 
 
-def _data_note(n_simulated: int, n_participants: int) -> str:
+def data_note(n_simulated: int, n_participants: int) -> str:
+    """What a caption says of simulated participants ("" when there are none)."""
     if not n_simulated:
         return ""
     if n_simulated == n_participants:
         return "SIMULATED participants"
     return f"{n_simulated} of {n_participants} participants SIMULATED"
+
+
+def simulated_notice(n_simulated: int, n_participants: int) -> str:
+    """The report's notice when simulated participants are among those it covers."""
+    return (
+        f"{n_simulated} of {n_participants} participants are SIMULATED "
+        "(manage.py simulate_participants), not people: these figures show the method, "
+        "not a result."
+    )
 
 
 def _report(ratings: Ratings) -> tuple[Report, str]:
@@ -291,7 +300,7 @@ def _report(ratings: Ratings) -> tuple[Report, str]:
         return report(ratings, model=False), f"the condition model could not be fitted: {error}"
 
 
-def _inline(svg: str) -> str:
+def inline_svg(svg: str) -> str:
     """The SVG element alone (no XML declaration or doctype), to sit inside an HTML page."""
     return svg[svg.index("<svg") :]
 
@@ -303,12 +312,16 @@ def _figures(rows, kept: Ratings, excluded, caption: str) -> list[Figure]:
         if row["participant"] not in excluded and row["time_on_page_s"] is not None
     }
     return [
-        Figure("Scores per condition", caption, _inline(plots.condition_box_plot(kept, caption))),
-        Figure("Mean score per phrase", caption, _inline(plots.phrase_means_plot(kept, caption))),
+        Figure(
+            "Scores per condition", caption, inline_svg(plots.condition_box_plot(kept, caption))
+        ),
+        Figure(
+            "Mean score per phrase", caption, inline_svg(plots.phrase_means_plot(kept, caption))
+        ),
         Figure(
             "Time on page",
             caption,
-            _inline(plots.time_on_page_plot(list(seconds.values()), caption)),
+            inline_svg(plots.time_on_page_plot(list(seconds.values()), caption)),
         ),
     ]
 
@@ -320,18 +333,20 @@ def to_dict(results: ResultsReport) -> dict:
     data["excluded"] = {str(p): rules for p, rules in results.excluded.items()}
     data["attention"] = {str(p): text for p, text in results.attention.items()}
     data["n_kept"] = results.n_kept
-    return _clean(data)
+    return json_ready(data)
 
 
-def _clean(value):
+def json_ready(value):
+    """``value`` (dicts, lists, numbers) as JSON can hold it: keys as text, NaN and infinity as
+    None, NumPy scalars as Python numbers."""
     if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
+        return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
+        return [json_ready(v) for v in value]
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, np.generic):
-        return _clean(value.item())
+        return json_ready(value.item())
     return value
 
 
@@ -342,6 +357,8 @@ def format_text(results: ResultsReport) -> str:
         lines.append(f"Participants: {results.population}")
     if results.left_out:
         lines.append(f"  left out: {results.left_out}")
+    if results.design == "acr":
+        lines.append(f"Design: {ACR_SCALE}; the mean is the mean opinion score (MOS)")
     lines.append(f"Screening: {'; '.join(results.rules) or 'no rules switched on'}")
     lines += [f"  note: {note}" for note in results.screening_notes]
     for participant, reasons in results.excluded.items():

@@ -84,3 +84,19 @@ def test_the_phrase_plot_keeps_the_phrases_in_key_order_not_the_order_first_seen
     text = svg_text(plots.phrase_means_plot(Ratings.from_records(records), "c"))
     at = [text.index(key + " ") for key in ("phrase-1", "phrase-2", "phrase-10")]
     assert at == sorted(at)
+
+
+def test_the_pair_designs_figures_are_svg_with_their_caption_and_the_same_bytes_each_time():
+    caption = "3 participants, 18 answers (6 phrases, 3 conditions); SIMULATED participants"
+    nan = float("nan")
+    share = [[nan, 0.75, 0.9], [0.25, nan, 0.6], [0.1, 0.4, nan]]
+    counts = [[0, 8, 10], [8, 0, 5], [10, 5, 0]]
+    heat_map = plots.win_matrix_plot(["a", "b", "c"], share, counts, caption)
+    intervals = plots.interval_plot(
+        ["a", "b", "c"], [0.8, 0.1, -0.9], [0.4, -0.3, nan], [1.2, 0.5, nan], caption,
+        ylabel="strength", title="Strengths", line_at=0.0,
+    )  # fmt: skip
+    for svg in (heat_map, intervals):
+        assert caption in svg_text(svg)
+    assert "75%" in svg_text(heat_map) and "(n = 8)" in svg_text(heat_map)
+    assert heat_map == plots.win_matrix_plot(["a", "b", "c"], share, counts, caption)
