@@ -11,7 +11,7 @@ The input is the answer rows of :meth:`evaluation.models.Experiment.pair_rows` (
   1/2, Holm over the pairs; the same shares as a **win-rate matrix**;
 - **Bradley-Terry strengths** (:func:`~evaluation.analysis.pairwise.bradley_terry`, log scale,
   centred on 0) with 95 % percentile intervals over participant resamples
-  (:func:`~evaluation.analysis.pairwise.bootstrap_strengths`: 10,000, seeded; about 0.2 s);
+  (:func:`~evaluation.analysis.pairwise.bootstrap_strengths`: 10,000, seeded; 0.2-0.4 s);
 - two figures (the win-rate heat map, the strengths with their intervals) and time on page.
 
 Every part says what it is computed over; with fewer than two participants nothing is computed
