@@ -1,7 +1,10 @@
-"""Every rating of an experiment as long CSV, JSON or webMUSHRA's ``mushra.csv``; no Django.
+"""Every rating or answer of an experiment as long CSV, JSON or webMUSHRA's CSV; no Django.
 
 The input is the rating rows of :meth:`evaluation.models.Experiment.rating_rows` and the
-exclusions the experiment's screening settings make (:func:`evaluation.analysis.report.exclusions`).
+exclusions the experiment's screening settings make (:func:`evaluation.analysis.report.exclusions`);
+for the designs that show two clips a page, the answer rows of
+:meth:`evaluation.models.Experiment.pair_rows`, one record per page with :data:`PAIR_COLUMNS`
+(speech appropriateness: :data:`APPROPRIATENESS_COLUMNS`).
 
 **Spreadsheet safety.** A text field that starts with ``=``, ``+``, ``-`` or ``@`` (a Prolific id
 or a phrase key someone typed) would run as a formula when the CSV is opened in a spreadsheet, so
@@ -16,6 +19,18 @@ participant), so a script that groups by either finds one participant; a trial i
 reference condition's stimulus is named ``reference`` (the name webMUSHRA gives the hidden
 reference and pymushra looks for), other conditions by their name, and ``rating_time`` is the
 time on the page in milliseconds (webMUSHRA's unit); ``rating_comment`` is empty.
+
+**webMUSHRA's paired comparison** (pairwise preference only): the columns its ``write.php``
+writes to ``paired_comparison.csv``, ``session_test_id``, the participant fields (here
+``participant_id``), then ``trial_id, choice_reference, choice_non_reference, choice_answer,
+choice_time, choice_comment`` (no ``session_uuid``: webMUSHRA writes none in this file). webMUSHRA
+asks which of A and B is the hidden reference and answers ``correct``, ``incorrect`` or
+``undecided``; a preference is read into that shape (:func:`to_paired_comparison_csv`): the
+pair's ``choice_reference`` is its condition with the reference role, else the one first in
+the experiment's order, ``choice_answer`` is ``correct`` when it was preferred, ``incorrect``
+when the other was, ``undecided`` for no preference, and ``choice_comment`` keeps what the long
+CSV has and the shape cannot (the sides and the strength: ``left much better (answer 2);
+left rnn, right ground_truth``).
 """
 
 import csv
@@ -31,6 +46,24 @@ LONG_COLUMNS = [
     "seconds_played", "time_on_page_s", "submitted_at", "excluded", "excluded_by",
     "attention_check",
 ]  # fmt: skip
+PAIR_COLUMNS = [
+    "experiment", "participant", "simulated", "completed", "prolific_pid", "study_id", "session_id",
+    "phrase", "position", "left", "right", "answer", "left_play_count", "left_seconds_played",
+    "right_play_count", "right_seconds_played", "time_on_page_s", "submitted_at",
+]  # fmt: skip
+APPROPRIATENESS_COLUMNS = [
+    *PAIR_COLUMNS[: PAIR_COLUMNS.index("answer") + 1], "condition", "matched_side", "score",
+    *PAIR_COLUMNS[PAIR_COLUMNS.index("answer") + 1 :],
+]  # fmt: skip
+PAIRED_COMPARISON_COLUMNS = [
+    "session_test_id", "participant_id", "trial_id", "choice_reference", "choice_non_reference",
+    "choice_answer", "choice_time", "choice_comment",
+]  # fmt: skip
+# As evaluation.analysis.pairwise.ANSWERS (not imported: it brings SciPy to every URL load).
+PAIR_ANSWERS = {
+    2: "left much better", 1: "left better", 0: "no preference", -1: "right better",
+    -2: "right much better",
+}  # fmt: skip
 MUSHRA_COLUMNS = [
     "session_test_id", "participant_id", "session_uuid", "trial_id", "rating_stimulus", "rating_score",
     "rating_time", "rating_comment",
@@ -67,14 +100,50 @@ def long_records(
     return records
 
 
-def to_csv(records: Sequence[Mapping]) -> str:
-    """The long records as CSV text, text fields made spreadsheet-safe."""
-    return _csv(LONG_COLUMNS, ([record[c] for c in LONG_COLUMNS] for record in records))
+def pair_records(rows: Sequence[Mapping], columns: Sequence[str] = PAIR_COLUMNS) -> list[dict]:
+    """One record per answer of a design with two clips a page, with ``columns``
+    (:data:`PAIR_COLUMNS` or :data:`APPROPRIATENESS_COLUMNS`). No screening rule applies to
+    these designs, so there are no exclusion columns."""
+    return [{column: row.get(column, "") for column in columns} for row in rows]
 
 
-def to_json(records: Sequence[Mapping], meta: Mapping) -> str:
-    """``{"experiment": meta, "ratings": records}`` as indented JSON."""
-    return json.dumps({"experiment": dict(meta), "ratings": list(records)}, indent=2) + "\n"
+def to_csv(records: Sequence[Mapping], columns: Sequence[str] = LONG_COLUMNS) -> str:
+    """The long records as CSV text with ``columns``, text fields made spreadsheet-safe."""
+    return _csv(columns, ([record[c] for c in columns] for record in records))
+
+
+def to_json(records: Sequence[Mapping], meta: Mapping, key: str = "ratings") -> str:
+    """``{"experiment": meta, key: records}`` as indented JSON (``key`` "answers" for the
+    designs with two clips a page)."""
+    return json.dumps({"experiment": dict(meta), key: list(records)}, indent=2) + "\n"
+
+
+def to_paired_comparison_csv(
+    rows: Sequence[Mapping], conditions: Sequence[Hashable], roles: Mapping[Hashable, str]
+) -> str:
+    """Pairwise answers in webMUSHRA's ``paired_comparison.csv`` layout (see the module
+    docstring); ``conditions`` in the experiment's order, ``roles`` ``{condition: role}``."""
+    order = list(conditions)
+
+    def reference_of(a, b):
+        first, second = sorted((a, b), key=lambda c: (roles.get(c) != "reference", order.index(c)))
+        return first, second
+
+    lines = []
+    for row in rows:
+        reference, other = reference_of(row["left"], row["right"])
+        preference = row["answer"] if row["left"] == reference else -row["answer"]
+        answer = "correct" if preference > 0 else "incorrect" if preference < 0 else "undecided"
+        comment = (
+            f"{PAIR_ANSWERS[row['answer']]} (answer {row['answer']}); "
+            f"left {row['left']}, right {row['right']}"
+        )
+        time_ms = "" if row["time_on_page_s"] is None else round(row["time_on_page_s"] * 1000)
+        lines.append(
+            [row["experiment"], row["participant"], row["phrase"], reference, other, answer,
+             time_ms, comment]
+        )  # fmt: skip
+    return _csv(PAIRED_COMPARISON_COLUMNS, lines)
 
 
 def to_mushra_csv(rows: Sequence[Mapping]) -> str:

@@ -1,6 +1,8 @@
 """An experiment's exports and report, read from the database: the glue between the ORM
-(:meth:`Experiment.rating_rows`) and the plain modules evaluation.analysis.exports and
-evaluation.analysis.report. The views and the management commands both call these, with the
+(:meth:`Experiment.rating_rows`, :meth:`Experiment.pair_rows`) and the plain modules
+evaluation.analysis.exports and the reports of each design (evaluation.analysis.report for
+MUSHRA, opinion_report for single-stimulus ratings, pairwise_report, appropriateness_report),
+chosen by ``experiment.design``. The views and the management commands both call these, with the
 same :class:`~evaluation.analysis.population.Population` (by default: people who completed the
 survey), so that the report and every export describe the same participants.
 
@@ -19,10 +21,37 @@ from evaluation.analysis.population import Population
 from evaluation.models import Experiment
 
 if TYPE_CHECKING:
+    from evaluation.analysis.appropriateness_report import AppropriatenessReport
+    from evaluation.analysis.pairwise_report import PairwiseReport
     from evaluation.analysis.report import ResultsReport
 
-FORMATS = ("csv", "json", "mushra")
+FORMATS = ("csv", "json", "mushra", "paired")
+# The formats that fit each design: webMUSHRA's mushra.csv holds 0-100 ratings of a MUSHRA page,
+# its paired_comparison.csv one answer about two clips (pairwise preference only).
+DESIGN_FORMATS = {
+    Experiment.Design.MUSHRA: ("csv", "json", "mushra"),
+    Experiment.Design.PAIRWISE: ("csv", "json", "paired"),
+    Experiment.Design.APPROPRIATENESS: ("csv", "json"),
+    Experiment.Design.ACR: ("csv", "json"),
+}
+FORMAT_LABELS = {
+    "csv": "(CSV)",
+    "json": "(JSON)",
+    "mushra": "webMUSHRA mushra.csv",
+    "paired": "webMUSHRA paired_comparison.csv",
+}
+REPORT_TEMPLATES = {
+    Experiment.Design.MUSHRA: "evaluation/staff/_report.html",
+    Experiment.Design.ACR: "evaluation/staff/_report.html",
+    Experiment.Design.PAIRWISE: "evaluation/staff/_report_pairwise.html",
+    Experiment.Design.APPROPRIATENESS: "evaluation/staff/_report_appropriateness.html",
+}
 PEOPLE_WHO_COMPLETED = Population()
+
+
+class FormatUnfit(ValueError):
+    """An export format that does not fit the experiment's design (``mushra`` for a pairwise
+    experiment); the message names the formats that do."""
 
 
 @dataclass(frozen=True)
@@ -32,46 +61,143 @@ class Download:
     filename: str
 
 
+def formats_for(experiment: Experiment) -> tuple[str, ...]:
+    """The export formats that fit ``experiment``'s design."""
+    return DESIGN_FORMATS[experiment.design]
+
+
+def download_links(experiment: Experiment) -> list[tuple[str, str]]:
+    """``(format, label)`` of each download the report page offers for this design."""
+    what = "Answers" if experiment.shows_pairs else "Ratings"
+    return [
+        (fmt, f"{what} {FORMAT_LABELS[fmt]}" if fmt in ("csv", "json") else FORMAT_LABELS[fmt])
+        for fmt in formats_for(experiment)
+    ]
+
+
 def export(
     experiment: Experiment, fmt: str, population: Population = PEOPLE_WHO_COMPLETED
 ) -> Download:
-    """Every rating of the participants ``population`` covers as ``fmt`` (one of
-    :data:`FORMATS`), with the exclusions the experiment's screening makes among them: the
-    same participants and exclusions as :func:`report` with the same population."""
+    """Every rating (or, for the designs with two clips a page, every answer) of the
+    participants ``population`` covers as ``fmt`` (one of :data:`FORMATS`), with the exclusions
+    the experiment's screening makes among them: the same participants and exclusions as
+    :func:`report` with the same population. Raises ValueError for an unknown format and
+    :class:`FormatUnfit` for one that does not fit the design."""
     if fmt not in FORMATS:
         raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if fmt not in formats_for(experiment):
+        raise FormatUnfit(
+            f"the {fmt} export does not fit this experiment's design ({experiment.design}: "
+            f"{experiment.get_design_display()}); its exports are "
+            f"{', '.join(formats_for(experiment))}"
+        )
+    if experiment.shows_pairs:
+        text, content_type = _pair_export(experiment, fmt, population)
+    else:
+        text, content_type = _rating_export(experiment, fmt, population)
+    name = {"mushra": "mushra", "paired": "paired_comparison"}.get(fmt, "ratings")
+    extension = "json" if fmt == "json" else "csv"
+    filename = f"{experiment.slug}-{name}{population.suffix()}.{extension}"
+    return Download(text, content_type, filename)
+
+
+def _rating_export(experiment: Experiment, fmt: str, population: Population) -> tuple[str, str]:
     from evaluation.analysis import report as results
 
-    rows = experiment.rating_rows(population)
+    rows = rating_rows(experiment, population)
     ratings = results.ratings_from_rows(rows)
-    settings = experiment.screening_settings()
+    settings = screening_settings(experiment)
     attention = results.attention_outcome(
         experiment.attention_rows(population), settings.attention_tolerance
     )
     found, _ = results.exclusions(ratings, settings, attention)
     records = exports.long_records(rows, results.excluded_by(found), attention.summary)
     if fmt == "csv":
-        text, content_type = exports.to_csv(records), "text/csv; charset=utf-8"
-    elif fmt == "json":
-        meta = experiment.to_dict() | {
-            "screening": settings.describe(),
-            "population": population.describe(),
-            "population_switches": population.to_dict(),
-            "simulated_included": population.simulated,
-        }
-        text, content_type = exports.to_json(records, meta), "application/json"
-    else:
-        text, content_type = exports.to_mushra_csv(rows), "text/csv; charset=utf-8"
-    name = "mushra" if fmt == "mushra" else "ratings"
-    extension = "json" if fmt == "json" else "csv"
-    filename = f"{experiment.slug}-{name}{population.suffix()}.{extension}"
-    return Download(text, content_type, filename)
+        return exports.to_csv(records), "text/csv; charset=utf-8"
+    if fmt == "json":
+        meta = _meta(experiment, population) | {"screening": settings.describe()}
+        return exports.to_json(records, meta), "application/json"
+    return exports.to_mushra_csv(rows), "text/csv; charset=utf-8"
+
+
+def _pair_export(experiment: Experiment, fmt: str, population: Population) -> tuple[str, str]:
+    rows = experiment.pair_rows(population)
+    columns = (
+        exports.APPROPRIATENESS_COLUMNS
+        if experiment.design == Experiment.Design.APPROPRIATENESS
+        else exports.PAIR_COLUMNS
+    )
+    if fmt == "csv":
+        return exports.to_csv(
+            exports.pair_records(rows, columns), columns
+        ), "text/csv; charset=utf-8"
+    if fmt == "json":
+        meta = _meta(experiment, population) | {"screening": []}
+        records = exports.pair_records(rows, columns)
+        return exports.to_json(records, meta, key="answers"), "application/json"
+    roles = dict(experiment.shown_conditions().values_list("name", "role"))
+    text = exports.to_paired_comparison_csv(rows, compared_conditions(experiment), roles)
+    return text, "text/csv; charset=utf-8"
+
+
+def _meta(experiment: Experiment, population: Population) -> dict:
+    return experiment.to_dict() | {
+        "population": population.describe(),
+        "population_switches": population.to_dict(),
+        "simulated_included": population.simulated,
+    }
+
+
+def rating_rows(experiment: Experiment, population: Population) -> list[dict]:
+    """:meth:`Experiment.rating_rows`, with the letter a single-stimulus page showed: ``A``
+    (the model recomputes it from a MUSHRA page's clip order, which such a page does not have)."""
+    rows = experiment.rating_rows(population)
+    if experiment.design == Experiment.Design.ACR:
+        for row in rows:
+            row["letter"] = "A"
+    return rows
+
+
+def screening_settings(experiment: Experiment):
+    """The experiment's screening rules where they apply (the MUSHRA design), else none."""
+    if experiment.design == Experiment.Design.MUSHRA:
+        return experiment.screening_settings()
+    from evaluation.analysis.report import ScreeningSettings
+
+    return ScreeningSettings()
+
+
+def compared_conditions(experiment: Experiment) -> list[str]:
+    """The names of the conditions a report compares, in the experiment's order: for speech
+    appropriateness those with a mismatched twin, for the other designs every shown one."""
+    conditions = experiment.shown_conditions()
+    if experiment.design == Experiment.Design.APPROPRIATENESS:
+        conditions = conditions.filter(mismatched__isnull=False)
+    return list(conditions.order_by("pk").values_list("name", flat=True))
 
 
 def report(
     experiment: Experiment, figures: bool = True, population: Population = PEOPLE_WHO_COMPLETED
-) -> ResultsReport:
-    """The results report over the participants ``population`` covers (the report says who)."""
+) -> ResultsReport | PairwiseReport | AppropriatenessReport:
+    """The results report of ``experiment``'s design over the participants ``population``
+    covers (the report says who): :class:`ResultsReport` for MUSHRA and single-stimulus
+    ratings, :class:`PairwiseReport`, :class:`AppropriatenessReport`."""
+    design, who = experiment.design, left_out(experiment, population)
+    if design == Experiment.Design.PAIRWISE:
+        from evaluation.analysis.pairwise_report import build_pairwise_report
+
+        rows, names = experiment.pair_rows(population), compared_conditions(experiment)
+        return build_pairwise_report(rows, names, figures, population, who)
+    if design == Experiment.Design.APPROPRIATENESS:
+        from evaluation.analysis.appropriateness_report import build_appropriateness_report
+
+        rows, names = experiment.pair_rows(population), compared_conditions(experiment)
+        return build_appropriateness_report(rows, names, figures, population, who)
+    if design == Experiment.Design.ACR:
+        from evaluation.analysis.opinion_report import build_opinion_report
+
+        rows, names = rating_rows(experiment, population), compared_conditions(experiment)
+        return build_opinion_report(rows, names, figures, population, who)
     from evaluation.analysis import report as results
 
     return results.build_report(
@@ -80,8 +206,29 @@ def report(
         figures=figures,
         attention_rows=experiment.attention_rows(population),
         population=population,
-        left_out=left_out(experiment, population),
+        left_out=who,
+        conditions=compared_conditions(experiment),
     )
+
+
+def report_dict(results) -> dict:
+    """A report of any design as JSON-ready data (``manage.py report --json``)."""
+    return _module_of(results).to_dict(results)
+
+
+def report_text(results) -> str:
+    """A report of any design as plain text (``manage.py report``)."""
+    return _module_of(results).format_text(results)
+
+
+def _module_of(results):
+    if results.design == Experiment.Design.PAIRWISE:
+        from evaluation.analysis import pairwise_report as module
+    elif results.design == Experiment.Design.APPROPRIATENESS:
+        from evaluation.analysis import appropriateness_report as module
+    else:
+        from evaluation.analysis import report as module
+    return module
 
 
 def add_population_arguments(parser) -> None:

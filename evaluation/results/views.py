@@ -5,6 +5,8 @@ experiment's admin change page. A researcher reaches only the experiments they o
 collaborate on (:mod:`evaluation.models.ownership`); any other is a 404. Every page and
 download takes the same population switches (``?simulated=1``, ``?in_progress=1``,
 :mod:`evaluation.analysis.population`); a value it cannot read is a 400 page that names it.
+Each page shows the report of the experiment's design (:mod:`evaluation.results.downloads`);
+the screening form only where its rules apply (the MUSHRA design).
 """
 
 from csp.constants import UNSAFE_INLINE
@@ -12,7 +14,7 @@ from csp.decorators import csp_update
 
 from django.contrib import messages
 from django.contrib.admin.views.decorators import staff_member_required
-from django.http import Http404, HttpResponse, HttpResponseBadRequest
+from django.http import Http404, HttpResponse, HttpResponseBadRequest, HttpResponseNotFound
 from django.shortcuts import redirect, render
 from django.template.loader import render_to_string
 from django.urls import reverse
@@ -23,14 +25,14 @@ from evaluation.models.ownership import experiment_for
 from evaluation.results import downloads
 from evaluation.results.forms import ScreeningForm
 
+TEXT = "text/plain; charset=utf-8"
+
 
 def _population(request) -> Population | HttpResponseBadRequest:
     try:
         return Population.from_switches(request.GET)
     except ValueError as error:
-        return HttpResponseBadRequest(
-            f"Bad population switch: {error}.", content_type="text/plain; charset=utf-8"
-        )
+        return HttpResponseBadRequest(f"Bad population switch: {error}.", content_type=TEXT)
 
 
 @staff_member_required
@@ -43,14 +45,16 @@ def report(request, slug):
     population = _population(request)
     if isinstance(population, HttpResponseBadRequest):
         return population
-    form = ScreeningForm(request.POST or None, initial=ScreeningForm.initial_for(experiment))
-    if request.method == "POST" and form.is_valid():
-        experiment.screen_study_threshold = form.cleaned_data["study_threshold"]
-        experiment.screen_bs1534_reference = form.cleaned_data["bs1534_reference"]
-        experiment.screen_bs1534_anchor = form.cleaned_data["bs1534_anchor"]
-        experiment.attention_tolerance = form.cleaned_data["attention_tolerance"]
-        experiment.screen_attention = form.cleaned_data["attention"]
-        experiment.save()
+    if experiment.design != experiment.Design.MUSHRA:
+        if request.method == "POST":
+            return HttpResponseBadRequest(
+                "No screening rule applies to this design.", content_type=TEXT
+            )
+        form = None
+    else:
+        form = ScreeningForm(request.POST or None, initial=ScreeningForm.initial_for(experiment))
+    if form is not None and request.method == "POST" and form.is_valid():
+        _save_screening(experiment, form.cleaned_data)
         messages.success(request, "Screening rules saved; the report below uses them.")
         url = reverse("evaluation:report", kwargs={"slug": experiment.slug})
         return redirect(url + population.query())
@@ -61,9 +65,20 @@ def report(request, slug):
         "query": population.query(),
         "form": form,
         "title": f"Results: {experiment.title}",
+        "report_template": downloads.REPORT_TEMPLATES[experiment.design],
+        "downloads": downloads.download_links(experiment),
     }
-    status = 400 if form.is_bound else 200
+    status = 400 if form is not None and form.is_bound else 200
     return render(request, "evaluation/staff/report.html", context, status=status)
+
+
+def _save_screening(experiment, data: dict) -> None:
+    experiment.screen_study_threshold = data["study_threshold"]
+    experiment.screen_bs1534_reference = data["bs1534_reference"]
+    experiment.screen_bs1534_anchor = data["bs1534_anchor"]
+    experiment.attention_tolerance = data["attention_tolerance"]
+    experiment.screen_attention = data["attention"]
+    experiment.save()
 
 
 @staff_member_required
@@ -79,6 +94,7 @@ def report_file(request, slug):
         {
             "experiment": experiment,
             "results": downloads.report(experiment, population=population),
+            "report_template": downloads.REPORT_TEMPLATES[experiment.design],
         },
     )
     response = HttpResponse(html, content_type="text/html; charset=utf-8")
@@ -90,14 +106,20 @@ def report_file(request, slug):
 @staff_member_required
 @require_safe
 def export(request, slug, fmt):
-    """Every rating as ``csv``, ``json`` or ``mushra``, of the population the switches choose."""
+    """Every rating (or answer) as ``csv``, ``json``, ``mushra`` or ``paired``, of the
+    population the switches choose; a format that does not fit the design is a 404 saying so."""
     experiment = experiment_for(request, slug=slug)
     if fmt not in downloads.FORMATS:
         raise Http404("No such export format.")
     population = _population(request)
     if isinstance(population, HttpResponseBadRequest):
         return population
-    download = downloads.export(experiment, fmt, population)
+    try:
+        download = downloads.export(experiment, fmt, population)
+    except downloads.FormatUnfit as error:
+        return HttpResponseNotFound(
+            f"No such export for this experiment: {error}.", content_type=TEXT
+        )
     response = HttpResponse(download.text, content_type=download.content_type)
     response["Content-Disposition"] = f'attachment; filename="{download.filename}"'
     response["X-Population"] = population.describe()

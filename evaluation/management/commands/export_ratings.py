@@ -1,5 +1,5 @@
-"""``manage.py export_ratings SLUG [--format csv|json|mushra] [--out FILE] [--simulated]
-[--in-progress]``."""
+"""``manage.py export_ratings SLUG [--format csv|json|mushra|paired] [--out FILE] [--simulated]
+[--in-progress]``: the formats that fit the experiment's design (``downloads.DESIGN_FORMATS``)."""
 
 from pathlib import Path
 
@@ -12,7 +12,9 @@ from evaluation.results import downloads
 class Command(BaseCommand):
     help = (
         "Write every rating of an experiment as long CSV, JSON or webMUSHRA's mushra.csv, with "
-        "who the experiment's screening excludes. It covers people who completed the survey, as "
+        "who the experiment's screening excludes (pairwise and speech-appropriateness "
+        "experiments: every answer as long CSV or JSON, pairwise also as webMUSHRA's "
+        "paired_comparison.csv with --format paired). It covers people who completed the survey, as "
         "the report does; --simulated and --in-progress add simulated participants and people "
         "still taking the survey."
     )
@@ -30,7 +32,10 @@ class Command(BaseCommand):
         if experiment is None:
             raise CommandError(f"no experiment with slug {options['slug']!r}")
         population = downloads.population_of(options)
-        download = downloads.export(experiment, options["format"], population)
+        try:
+            download = downloads.export(experiment, options["format"], population)
+        except downloads.FormatUnfit as error:
+            raise CommandError(str(error)) from error
         if options["out"] is None:
             self.stdout.write(download.text, ending="")
         else:

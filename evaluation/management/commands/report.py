@@ -1,19 +1,21 @@
 """``manage.py report SLUG [--json] [--simulated] [--in-progress]``: the experiment's results
-report in the terminal, over the participants the report page covers by default."""
+report in the terminal, over the participants the report page covers by default, for its
+design (MUSHRA, pairwise preference, speech appropriateness, single stimulus)."""
 
 import json
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evaluation.analysis import report as results
 from evaluation.models import Experiment
 from evaluation.results import downloads
 
 
 class Command(BaseCommand):
     help = (
-        "Print an experiment's results report: per-condition figures, every pair of conditions, "
-        "the condition model and the screening set on the experiment, before and after."
+        "Print an experiment's results report for its design: for MUSHRA and single-stimulus "
+        "ratings per-condition figures, every pair of conditions, the condition model and (MUSHRA) "
+        "the screening, before and after; for pairwise preference every pair and the "
+        "Bradley-Terry strengths; for speech appropriateness each condition's MAS and every pair."
     )
 
     def add_arguments(self, parser):
@@ -29,8 +31,9 @@ class Command(BaseCommand):
             experiment, figures=False, population=downloads.population_of(options)
         )
         if options["json"]:
-            data = {"experiment": experiment.slug} | results.to_dict(report)
+            data = {"experiment": experiment.slug, "design": experiment.design}
+            data |= downloads.report_dict(report)
             self.stdout.write(json.dumps(data, indent=2))
         else:
             self.stdout.write(f"{experiment.title} ({experiment.slug})")
-            self.stdout.write(results.format_text(report), ending="")
+            self.stdout.write(downloads.report_text(report), ending="")
