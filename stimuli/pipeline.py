@@ -9,6 +9,9 @@ paths and JSON values, so that any worker on any machine can make it:
 - where the motion comes from: a model (a name of ``synthesis.learning.names.MODEL_NAMES`` and
   its checkpoint file; the random-word control draws its words from ``random_words_seed``) or a
   motion file (BVH, CSV or NPZ, read by :func:`synthesis.motion.files.load_motion`);
+- for a mismatched clip (speech appropriateness), the length of the other phrase whose words or
+  recording make the motion (``source_frames``): the motion is made for that phrase, then cut or
+  held to this phrase's length, however far apart the two are;
 - the head: the built-in one, or a mesh file (glTF/GLB, OBJ or PLY) with the keyword arguments
   of :func:`renderer.mesh.load_head` that place it (pivot, up, facing, units).
 
@@ -42,7 +45,7 @@ class ClipError(ValueError):
 class ClipSpec:
     """Everything one clip needs. ``model`` xor ``motion_path``; times in seconds."""
 
-    timings: list  # [[word, start_s, end_s], ...] of the phrase
+    timings: list  # [[word, start_s, end_s], ...] that make the motion (the phrase's own)
     audio: Path  # the phrase's WAV
     n_frames: int  # the phrase's length at 25 fps; every clip of the phrase has it
     model: str | None = None  # a model name (synthesis.learning.names.MODEL_NAMES)
@@ -52,12 +55,22 @@ class ClipSpec:
     render: dict = field(default_factory=dict)  # RenderSettings fields that differ from defaults
     head: Path | None = None  # a head mesh file; None for the built-in head
     head_options: dict = field(default_factory=dict)  # load_head's pivot, up, facing, units
+    # A mismatched clip: the length at 25 fps of the other phrase whose words (``timings``) or
+    # recorded motion (``motion_path``) make the motion; None for the phrase's own motion.
+    source_frames: int | None = None
 
     def __post_init__(self):
         if (self.model is None) == (self.motion_path is None):
             raise ClipError("a clip takes its motion from a model or from a motion file, not both")
         if self.n_frames < 1:
             raise ClipError(f"a phrase needs at least one frame, got {self.n_frames}")
+        if self.source_frames is not None and self.source_frames < 1:
+            raise ClipError(f"a source phrase needs at least one frame, got {self.source_frames}")
+
+    @property
+    def motion_frames(self) -> int:
+        """The length the motion is made at: the source phrase's, else this phrase's."""
+        return self.n_frames if self.source_frames is None else self.source_frames
 
 
 @dataclass(frozen=True)
@@ -122,7 +135,8 @@ def _vectors():
 
 
 def model_motion(spec: ClipSpec) -> "Motion":
-    """The model's motion for the phrase's words, ``spec.n_frames`` long."""
+    """The model's motion for ``spec.timings``, ``spec.n_frames`` long (made at
+    ``spec.motion_frames``, then cut or held: :func:`to_phrase`)."""
     from synthesis.learning.names import MODEL_NAMES, RANDOM_WORD_CONTROL
     from synthesis.learning.synthesize import checkpoint_for, synthesize_words
     from synthesis.words.timing import Word
@@ -145,15 +159,16 @@ def model_motion(spec: ClipSpec) -> "Motion":
         raise ClipError("the random-word control needs random_words_seed")
     try:
         motion = synthesize_words(
-            words, model, _vectors(), duration_s=spec.n_frames / FPS, random_words_seed=seed
+            words, model, _vectors(), duration_s=spec.motion_frames / FPS, random_words_seed=seed
         )
     except ValueError as error:
         raise ClipError(f"{spec.model} ({path.name}): {error}") from None
-    return fit_frames(motion, spec.n_frames, source=spec.model)
+    return to_phrase(fit_frames(motion, spec.motion_frames, source=spec.model), spec)
 
 
 def file_motion(spec: ClipSpec) -> "Motion":
-    """The motion file at 25 fps, cut or held to ``spec.n_frames`` (ClipError if far off)."""
+    """The motion file at 25 fps, cut or held to ``spec.motion_frames`` (ClipError if far off),
+    then to ``spec.n_frames`` (:func:`to_phrase`)."""
     from synthesis.motion.files import MotionFileError, load_motion
     from synthesis.motion.maths import resample
 
@@ -163,22 +178,34 @@ def file_motion(spec: ClipSpec) -> "Motion":
         motion = resample(motion, FPS) if motion.fps != FPS else motion
     except (MotionFileError, ValueError, OSError) as error:
         raise ClipError(f"{path.name}: {error}") from None
-    return fit_frames(motion, spec.n_frames, source=path.name)
+    return to_phrase(fit_frames(motion, spec.motion_frames, source=path.name), spec)
+
+
+def to_phrase(motion: "Motion", spec: ClipSpec) -> "Motion":
+    """A mismatched clip's motion, made for its source phrase, cut or held to this phrase's
+    ``spec.n_frames`` with no limit (the two phrases' lengths are what they are); any other
+    motion as it is."""
+    return motion if spec.source_frames is None else hold_frames(motion, spec.n_frames)
 
 
 def fit_frames(motion: "Motion", n_frames: int, *, source: str) -> "Motion":
     """``motion`` with exactly ``n_frames``: cut, or its last frame held. ClipError when the two
     lengths differ by more than MOTION_MISMATCH_S."""
-    import numpy as np
-
-    from synthesis.motion.maths import Motion
-
     off_s = abs(motion.n_frames - n_frames) / FPS
     if off_s > MOTION_MISMATCH_S:
         raise ClipError(
             f"{source}: the motion lasts {motion.n_frames / FPS:.2f} s, the phrase's audio "
             f"{n_frames / FPS:.2f} s; they may differ by at most {MOTION_MISMATCH_S} s"
         )
+    return hold_frames(motion, n_frames)
+
+
+def hold_frames(motion: "Motion", n_frames: int) -> "Motion":
+    """``motion`` with exactly ``n_frames``: cut, or its last frame repeated."""
+    import numpy as np
+
+    from synthesis.motion.maths import Motion
+
     data = motion.data[:n_frames]
     if len(data) < n_frames:
         data = np.concatenate([data, np.repeat(data[-1:], n_frames - len(data), axis=0)])

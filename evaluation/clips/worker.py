@@ -20,10 +20,10 @@ from django.db import transaction
 from django.utils import timezone
 
 from evaluation.clips import heartbeat
-from evaluation.clips.intake import JobError, local_copy, save_file
+from evaluation.clips.intake import JobError, local_copy, phrase_frames, save_file
 from evaluation.clips.publishing import publish_phrase
 from evaluation.clips.rules import SUFFIXES
-from evaluation.models import ClipJob, ConditionMotion, ExperimentHead, ordering
+from evaluation.models import ClipJob, ConditionMotion, ExperimentHead, Phrase, ordering
 from stimuli import pipeline
 from stimuli.manifest import ManifestError
 from synthesis import paths
@@ -40,37 +40,54 @@ def head_of(experiment_id: int, folder: Path) -> dict:
     return {"head": local_copy(head.mesh.name, folder / "head"), "head_options": head.options()}
 
 
+def motion_phrase(job: ClipJob) -> Phrase:
+    """The phrase whose words (or recorded motion) make ``job``'s motion: the job's own, or for
+    a mismatched twin's clip (speech appropriateness, :mod:`evaluation.clips.mismatches`) the
+    phrase drawn as its ``mismatch_source``. JobError when a twin's phrase has none drawn."""
+    if job.condition.matched_id is None:
+        return job.phrase
+    source = job.phrase.mismatch_source
+    if source is None:
+        raise JobError(
+            f"phrase {job.phrase.key}: no other phrase is drawn to make its mismatched clips "
+            "(manage.py add_mismatches draws one)"
+        )
+    return source
+
+
 def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
-    """The plain description of ``job``'s clip, its files copied into ``folder``."""
+    """The plain description of ``job``'s clip, its files copied into ``folder``.
+
+    A mismatched twin's clip is made for its phrase's mismatch source (its words or recorded
+    motion, at its length) and then cut or held to the job's phrase's length, over this
+    phrase's audio (``ClipSpec.source_frames``).
+    """
     phrase = job.phrase
     if not phrase.audio:
         raise JobError(f"phrase {phrase.key}: it has no audio")
+    words_of = motion_phrase(job)
     audio = local_copy(phrase.audio.name, folder)
-    head = head_of(job.experiment_id, folder)
+    common = dict(
+        timings=words_of.timings,
+        audio=audio,
+        n_frames=job.frame_total,
+        render=job.render,
+        source_frames=None if words_of.pk == phrase.pk else phrase_frames(words_of),
+        **head_of(job.experiment_id, folder),
+    )
     if job.source == ClipJob.Source.MOTION:
-        return pipeline.ClipSpec(
-            timings=phrase.timings,
-            audio=audio,
-            n_frames=job.frame_total,
-            motion_path=local_copy(job.motion.name, folder),
-            render=job.render,
-            **head,
-        )
+        return pipeline.ClipSpec(motion_path=local_copy(job.motion.name, folder), **common)
     source = ConditionMotion.objects.filter(condition=job.condition).first()
     if source is None or source.is_recording:
         raise JobError(f"condition {job.condition.name}: no model makes its motion")
-    if not phrase.timings:
-        raise JobError(f"phrase {phrase.key}: it has no word timings for the model")
+    if not words_of.timings:
+        raise JobError(f"phrase {words_of.key}: it has no word timings for the model")
     checkpoint = paths.models_dir() / source.checkpoint if source.checkpoint else None
     return pipeline.ClipSpec(
-        timings=phrase.timings,
-        audio=audio,
-        n_frames=job.frame_total,
         model=source.model_name,
         checkpoint=checkpoint,
         random_words_seed=job.random_words_seed,
-        render=job.render,
-        **head,
+        **common,
     )
 
 
