@@ -17,7 +17,7 @@ from django.utils.html import format_html, format_html_join
 
 from evaluation.admin.clip_pages import ClipTasksAdmin
 from evaluation.admin.uploads import ClipUploadAdmin
-from evaluation.clips import readiness
+from evaluation.clips import mismatches, readiness
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -115,7 +115,7 @@ class ExperimentForm(forms.ModelForm):
         if data.get("status") == Experiment.Status.OPEN and opening:
             candidate = Experiment(pk=self.instance.pk, **{
                 name: data[name] for name in (
-                    "scale", "screen_study_threshold", "screen_bs1534_reference",
+                    "scale", "design", "screen_study_threshold", "screen_bs1534_reference",
                     "screen_bs1534_anchor",
                 ) if name in data
             })  # fmt: skip
@@ -136,7 +136,7 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     filter_horizontal = ["collaborators"]
     readonly_fields = ["code", "created_at", "ready", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
-    actions = ["open_experiments", "close_experiments"]
+    actions = ["open_experiments", "close_experiments", "add_mismatched_clips"]
 
     def get_queryset(self, request):
         return Experiment.objects.visible_to(request.user).annotate(
@@ -277,6 +277,20 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     @admin.action(description="Close the selected experiments")
     def close_experiments(self, request, queryset):
         queryset.update(status=Experiment.Status.CLOSED)
+
+    @admin.action(description="Add mismatched clips", permissions=["change"])
+    def add_mismatched_clips(self, request, queryset):
+        """Speech appropriateness: draw the mismatches and queue the mismatched clips
+        (``manage.py add_mismatches``, with its default seed); say what was done or why not."""
+        for experiment in queryset:
+            try:
+                added = mismatches.add_mismatches(experiment)
+            except mismatches.MismatchError as error:
+                self.message_user(request, f"{experiment.title}: {error}", messages.ERROR)
+            else:
+                self.message_user(
+                    request, f"{experiment.title}: {added.summary()}", messages.SUCCESS
+                )
 
 
 @admin.register(Condition)

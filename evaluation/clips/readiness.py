@@ -37,6 +37,11 @@ class ExperimentFacts:
     reference_rule_on: bool = False  # a screening rule that reads the reference is switched on
     anchor_rule_on: bool = False  # BS.1534-3's anchor rule is switched on
     attention_checks: int = 0
+    design: str = "mushra"  # a value of Experiment.Design
+    # Speech appropriateness: {twin's name: the name of the condition it is the mismatch of}.
+    twins: Mapping[str, str] = field(default_factory=dict)
+    # Speech appropriateness: the keys of the phrases with no mismatch source drawn.
+    undrawn: list[str] = field(default_factory=list)
 
 
 def problems(facts: ExperimentFacts) -> list[str]:
@@ -44,9 +49,29 @@ def problems(facts: ExperimentFacts) -> list[str]:
     found = _condition_problems(facts)
     if not facts.phrases:
         found.append(NO_PHRASES)
+    if facts.design == "appropriateness" and facts.conditions:
+        found += _mismatch_problems(facts)
     names = [name for name, _ in facts.conditions]
     for key, clips in facts.phrases.items():
         found += _phrase_problems(key, clips, names)
+    return found
+
+
+def _mismatch_problems(facts: ExperimentFacts) -> list[str]:
+    """Speech appropriateness: a twin for every compared condition, a drawn mismatch source for
+    every phrase (each phrase's twin clips are checked with its other clips)."""
+    how = (
+        'add them with the action "Add mismatched clips" of the experiment list, or '
+        "manage.py add_mismatches SLUG"
+    )
+    if len(facts.phrases) == 1:
+        return ["It has one phrase; a mismatched clip takes another phrase's motion: add one."]
+    found = []
+    compared = [name for name, _ in facts.conditions if name not in facts.twins]
+    if lacking := [name for name in compared if name not in facts.twins.values()]:
+        found.append(f"Condition(s) {_listing(lacking)} have no mismatched twin yet: {how}.")
+    if facts.undrawn:
+        found.append(f"Phrase(s) {_listing(facts.undrawn)} have no mismatch source drawn: {how}.")
     return found
 
 
@@ -54,7 +79,9 @@ def _condition_problems(facts: ExperimentFacts) -> list[str]:
     if not facts.conditions:
         return ["It has no conditions: add at least one (name and role) below."]
     found = []
-    count = {role: sum(r == role for _, r in facts.conditions) for role in ("reference", "anchor")}
+    # A mismatched twin has its condition's role, but is compared with it, not counted.
+    shown = [(name, role) for name, role in facts.conditions if name not in facts.twins]
+    count = {role: sum(r == role for _, r in shown) for role in ("reference", "anchor")}
     if count["reference"] > 1:
         found.append(
             f"{count['reference']} conditions have the role reference; "
@@ -74,7 +101,7 @@ def _condition_problems(facts: ExperimentFacts) -> list[str]:
             f"{count['anchor']} conditions have the role anchor; "
             "BS.1534-3's anchor rule needs exactly one."
         )
-    clips_per_page = len(facts.conditions) + (1 if facts.attention_checks else 0)
+    clips_per_page = len(shown) + (1 if facts.attention_checks else 0)
     if clips_per_page > MAX_CLIPS_PER_PAGE:
         found.append(
             f"A page would show {clips_per_page} clips (conditions and an attention check); "
@@ -112,10 +139,16 @@ def facts_of(experiment) -> ExperimentFacts:
     """The facts of a stored ``experiment`` (an unsaved one has no conditions or phrases)."""
     from evaluation.models import Stimulus  # the rule above needs no Django
 
-    conditions, phrases = [], {}
+    conditions, phrases, twins, undrawn = [], {}, {}, []
     if experiment.pk is not None:
         conditions = list(experiment.conditions.values_list("name", "role"))
+        twins = dict(
+            experiment.conditions.filter(matched__isnull=False).values_list("name", "matched__name")
+        )
         phrases = {key: {} for key in experiment.phrases.values_list("key", flat=True)}
+        undrawn = list(
+            experiment.phrases.filter(mismatch_source__isnull=True).values_list("key", flat=True)
+        )
         stimuli = Stimulus.objects.filter(phrase__experiment=experiment).values_list(
             "phrase__key", "condition__name", "frame_count", "webm", "poster"
         )
@@ -130,6 +163,9 @@ def facts_of(experiment) -> ExperimentFacts:
         ),
         anchor_rule_on=experiment.screen_bs1534_anchor,
         attention_checks=experiment.attention_checks.count() if experiment.pk else 0,
+        design=experiment.design,
+        twins=twins,
+        undrawn=undrawn,
     )
 
 

@@ -1,11 +1,18 @@
 """The study's experiment (``make demo``): made as clip jobs, like any clips made in the app, so
-the study's stimuli reach participants by the same path as a researcher's."""
+the study's stimuli reach participants by the same path as a researcher's; and the same phrases
+and conditions in another design (:func:`copy_experiment`), its clips copied, not rendered again."""
+
+import tempfile
+from pathlib import Path
 
 from django.core.files.storage import default_storage
 from django.db import transaction
 
-from evaluation.clips.intake import JobError, make_job, save_file
+from evaluation.clips import store
+from evaluation.clips.intake import JobError, local_copy, make_job, save_file
+from evaluation.clips.rules import SUFFIXES
 from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
+from stimuli.manifest import PhraseSpec, StimulusSpec
 
 
 @transaction.atomic
@@ -64,3 +71,103 @@ def create_from_definition(definition, *, code: str | None = None) -> list[ClipJ
             default_storage.delete(name)
         raise
     return jobs
+
+
+def copy_experiment(source: Experiment, *, slug: str, design: str, code: str | None = None):
+    """A draft copy of ``source`` as an experiment of ``design`` named ``slug``: its settings,
+    compared conditions with their motion sources, phrases, published clips (stored again
+    through :func:`evaluation.clips.store.store_phrases`, padded as before) and clip jobs,
+    done, each with a copy of its motion file, so that later clips of the copy (mismatched
+    ones: :mod:`evaluation.clips.mismatches`) are made as the copied ones were.
+
+    ``code`` keeps the participant link of an experiment it replaces. Raises JobError when an
+    experiment with the slug exists; on any error nothing is stored.
+    """
+    if Experiment.objects.filter(slug=slug).exists():
+        raise JobError(f"an experiment with slug {slug!r} exists")
+    conditions = list(source.shown_conditions())
+    saved = []
+    try:
+        with tempfile.TemporaryDirectory(prefix="copy-") as folder:
+            specs = [
+                _phrase_spec(p, conditions, Path(folder, str(p.pk))) for p in source.phrases.all()
+            ]
+            with transaction.atomic():
+                made = store.store_phrases(
+                    lambda: _copy_settings(source, conditions, slug, design, code), specs
+                )
+                saved += made.media_names()
+                _copy_jobs(source, made, saved)
+    except BaseException:
+        for name in saved:
+            default_storage.delete(name)
+        raise
+    return made
+
+
+def _phrase_spec(phrase: Phrase, conditions: list[Condition], folder: Path) -> PhraseSpec:
+    audio = local_copy(phrase.audio.name, folder) if phrase.audio else None
+    stimuli = []
+    for stimulus in phrase.stimuli.filter(condition__in=conditions).select_related("condition"):
+        files = {
+            kind: local_copy(getattr(stimulus, kind).name, folder / kind)
+            for kind in SUFFIXES
+            if getattr(stimulus, kind)
+        }
+        stimuli.append(
+            StimulusSpec(
+                stimulus.condition.name, files["mp4"], files.get("webm"), files.get("poster")
+            )
+        )
+    return PhraseSpec(phrase.key, phrase.text, phrase.timings, audio, stimuli)
+
+
+def _copy_settings(source: Experiment, conditions, slug: str, design: str, code) -> Experiment:
+    experiment = Experiment.objects.create(
+        slug=slug,
+        code=code or ordering.new_token(),
+        design=design,
+        title=source.title,
+        instructions=source.instructions,
+        scale=source.scale,
+        slider_start=source.slider_start,
+        phrases_per_participant=source.phrases_per_participant,
+        owner=source.owner,
+    )
+    for condition in conditions:
+        copy = Condition.objects.create(
+            experiment=experiment, name=condition.name, role=condition.role
+        )
+        motion = ConditionMotion.objects.filter(condition=condition).first()
+        if motion is not None:
+            ConditionMotion.objects.create(
+                condition=copy, model_name=motion.model_name, checkpoint=motion.checkpoint
+            )
+    return experiment
+
+
+def _copy_jobs(source: Experiment, copy: Experiment, saved: list) -> None:
+    phrases = {p.key: p for p in copy.phrases.all()}
+    conditions = {c.name: c for c in copy.conditions.all()}
+    jobs = source.clip_jobs.filter(status=ClipJob.Status.DONE, condition__name__in=conditions)
+    for job in jobs.select_related("phrase", "condition"):
+        motion = ""
+        if job.motion:
+            with default_storage.open(job.motion.name, "rb") as handle:
+                suffix = Path(job.motion.name).suffix
+                motion = default_storage.save(f"jobs/motion/{ordering.new_token()}{suffix}", handle)
+            saved.append(motion)
+        ClipJob.objects.create(
+            experiment=copy,
+            phrase=phrases[job.phrase.key],
+            condition=conditions[job.condition.name],
+            source=job.source,
+            motion=motion,
+            random_words_seed=job.random_words_seed,
+            render=job.render,
+            status=ClipJob.Status.DONE,
+            frames_done=job.frames_done,
+            frame_total=job.frame_total,
+            started_at=job.started_at,
+            finished_at=job.finished_at,
+        )

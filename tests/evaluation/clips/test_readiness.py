@@ -94,3 +94,45 @@ def test_conditions_and_an_attention_check_must_fit_the_letters():
     assert found == [
         "A page would show 27 clips (conditions and an attention check); the letters A-Z allow 26."
     ]
+
+
+TWINS = {"ground_truth_mismatched": "ground_truth", "rnn_mismatched": "rnn"}
+WITH_TWINS = [*STUDY[:2], ("ground_truth_mismatched", "reference"), ("rnn_mismatched", "system")]
+
+
+def appropriateness(phrases=None, **fields) -> ExperimentFacts:
+    if phrases is None:
+        phrases = {key: {name: clip() for name, _ in WITH_TWINS} for key in ("p1", "p2")}
+    return facts(WITH_TWINS, phrases, design="appropriateness", twins=TWINS, **fields)
+
+
+def test_speech_appropriateness_is_ready_with_every_twins_clip_of_every_phrase():
+    # The reference's twin has its role too, and is no second reference.
+    assert problems(appropriateness()) == []
+
+
+def test_it_names_the_twin_clips_a_phrase_lacks():
+    phrases = {"p1": {name: clip() for name, _ in WITH_TWINS}, "p2": {"ground_truth": clip()}}
+    assert problems(appropriateness(phrases)) == [
+        "Phrase 'p2' has no clip for 'rnn', 'ground_truth_mismatched' and 'rnn_mismatched'."
+    ]
+
+
+def test_it_names_conditions_without_a_twin_and_phrases_without_a_draw():
+    phrases = {key: {name: clip() for name, _ in STUDY[:2]} for key in ("p1", "p2")}
+    found = problems(facts(STUDY[:2], phrases, design="appropriateness", undrawn=["p2"]))
+    how = (
+        'add them with the action "Add mismatched clips" of the experiment list, or '
+        "manage.py add_mismatches SLUG."
+    )
+    assert found == [
+        f"Condition(s) 'ground_truth' and 'rnn' have no mismatched twin yet: {how}",
+        f"Phrase(s) 'p2' have no mismatch source drawn: {how}",
+    ]
+
+
+def test_speech_appropriateness_needs_two_phrases():
+    phrases = {"p1": {name: clip() for name, _ in WITH_TWINS}}
+    assert problems(appropriateness(phrases)) == [
+        "It has one phrase; a mismatched clip takes another phrase's motion: add one."
+    ]
