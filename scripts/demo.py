@@ -6,7 +6,9 @@
    (``stimuli.study.definition``: its conditions, their models, 9 test phrases);
 4. the study's stimuli, 9 phrases x 4 conditions, made by the app's own background tasks
    (``evaluation.clips.tasks``): enqueued, then run by two worker processes (``manage.py db_worker
-   --batch``, one per core), as a researcher's clips are; with DEMO_SIMULATED=N, N SIMULATED
+   --batch``, one per core), as a researcher's clips are; the same phrases and conditions as a
+   speech appropriateness experiment (``head-motion-2017-appropriateness``), whose mismatched
+   clips the tasks make too (``evaluation.clips.mismatches``); with DEMO_SIMULATED=N, N SIMULATED
    participants (``manage.py simulate_participants``) so that the report has data;
 5. the background workers (django-tasks' db_worker, one per core) and the web server (gunicorn).
 
@@ -279,6 +281,58 @@ def make_stimuli(definition, code: str | None) -> None:
     say(f"stimuli: {len(jobs)} clips made and published in {time.monotonic() - started:.0f} s")
 
 
+def ensure_appropriateness(definition) -> str:
+    """The study's phrases and conditions again as a speech appropriateness experiment
+    (docs/designs.md): its matched clips copied from the study's experiment, its mismatched clips
+    drawn and made by the clip tasks (evaluation.clips.mismatches). Reused while the study's
+    stamp is unchanged and it is ready; kept, with a warning, once it has responses. Returns the
+    participant link's path."""
+    from django.core.files.storage import default_storage
+
+    from evaluation.clips import mismatches, readiness, study
+    from evaluation.models import ClipJob, Experiment
+
+    slug = f"{definition.slug}-appropriateness"
+    stamp_path = STIMULI / "appropriateness-stamp.json"
+    same = stamp_path.exists() and json.loads(stamp_path.read_text()) == definition.stamp
+    existing = Experiment.objects.filter(slug=slug).first()
+    if existing is not None and same and not readiness.check(existing):
+        say(f"appropriateness: reusing {slug} and its mismatched clips")
+    elif existing is not None and existing.has_responses():
+        say(f"warning: {slug} would be made again but has responses; keeping it")
+    else:
+        started, code = time.monotonic(), existing.code if existing else None
+        if existing is not None:
+            names = existing.media_names() + [
+                n
+                for job in existing.clip_jobs.all()
+                for n in [*job.staged.values(), job.motion.name]
+                if n
+            ]
+            existing.delete()
+            for name in names:
+                default_storage.delete(name)
+        stamp_path.unlink(missing_ok=True)
+        source = Experiment.objects.get(slug=definition.slug)
+        copy = study.copy_experiment(source, slug=slug, design="appropriateness", code=code)
+        added = mismatches.add_mismatches(copy)
+        say(f"appropriateness: {len(added.jobs)} mismatched clip tasks, run by {WORKERS} workers")
+        workers = start_workers("--batch", "--interval", "0.2", "--verbosity", "0")
+        while any(w.poll() is None for w in workers):
+            time.sleep(1)
+        if problems := readiness.check(copy):
+            failed = ClipJob.objects.filter(experiment=copy).exclude(status="done")
+            errors = "; ".join(f"{job}: {job.error or 'not run'}" for job in failed)
+            raise SystemExit(f"error: {slug} is not ready: {' '.join(problems)} {errors}")
+        stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
+        say(f"appropriateness: mismatched clips made in {time.monotonic() - started:.0f} s")
+    experiment = Experiment.objects.get(slug=slug)
+    if experiment.status != Experiment.Status.OPEN:
+        experiment.status = Experiment.Status.OPEN
+        experiment.save(update_fields=["status"])
+    return f"/s/{experiment.code}/"
+
+
 def simulated_count() -> int:
     """``DEMO_SIMULATED`` as a whole number of participants (0 when unset); fails loudly."""
     text = os.environ.get(SIMULATED_VARIABLE, "0").strip() or "0"
@@ -387,6 +441,7 @@ def main(argv=None) -> int:
         ) from None
     ensure_django()
     link = ensure_experiment(study)
+    say(f"speech appropriateness: http://{ADDRESS}{ensure_appropriateness(study)}")
     ensure_simulated(STUDY_SLUG, simulated)
     if simulated:
         say(f"report: http://{ADDRESS}/staff/experiments/{STUDY_SLUG}/report/?simulated=1")
