@@ -64,6 +64,32 @@ def test_a_motion_file_of_another_length_is_refused(spoken, tmp_path):
         pipeline.file_motion(spec)
 
 
+@pytest.mark.parametrize("source_frames", [10, 200])
+def test_another_phrases_motion_is_checked_against_it_then_cut_or_held_to_this_one(
+    spoken, tmp_path, source_frames
+):
+    """A mismatched clip: the recording of a phrase of ``source_frames`` frames, however far
+    from this phrase's length, made to fit this phrase."""
+    path = tmp_path / "other.npz"
+    data = np.arange(source_frames * 6, dtype=np.float32).reshape(source_frames, 6)
+    save_motion(path, Motion(data, 25))
+    spec = pipeline.ClipSpec(
+        spoken.timings, spoken.audio, spoken.n_frames, motion_path=path,
+        source_frames=source_frames,
+    )  # fmt: skip
+    motion = pipeline.file_motion(spec)
+    assert motion.n_frames == spoken.n_frames
+    kept = min(source_frames, spoken.n_frames)
+    assert np.array_equal(motion.data[:kept], data[:kept])
+    assert np.all(motion.data[kept:] == data[-1])
+    wrong = pipeline.ClipSpec(
+        spoken.timings, spoken.audio, spoken.n_frames, motion_path=path,
+        source_frames=source_frames + 40,
+    )  # fmt: skip
+    with pytest.raises(pipeline.ClipError, match="other.npz: the motion lasts"):
+        pipeline.file_motion(wrong)
+
+
 def test_a_broken_motion_file_is_named(spoken, tmp_path):
     path = tmp_path / "broken.bvh"
     path.write_text("HIERARCHY\nnonsense")
