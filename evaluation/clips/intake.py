@@ -44,6 +44,15 @@ def local_copy(name: str, folder: Path) -> Path:
     return target
 
 
+def copy_motion(name: str) -> str:
+    """A copy of the stored motion file ``name`` under ``jobs/motion/``; the name stored. A job
+    owns its motion file (a job made again deletes its old one), so jobs never share one."""
+    with default_storage.open(name, "rb") as handle:
+        return default_storage.save(
+            f"jobs/motion/{ordering.new_token()}{Path(name).suffix}", File(handle)
+        )
+
+
 def motion_sources(experiment: Experiment) -> dict[int, ConditionMotion]:
     """``{condition id: ConditionMotion}`` for the conditions that say what makes their motion."""
     rows = ConditionMotion.objects.filter(condition__experiment=experiment)

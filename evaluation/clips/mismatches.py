@@ -28,8 +28,8 @@ from django.db import transaction
 
 from evaluation.analysis.appropriateness import mismatch_partners
 from evaluation.clips import tasks
-from evaluation.clips.intake import local_copy, make_job, motion_sources
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
+from evaluation.clips.intake import copy_motion, local_copy, make_job, motion_sources
+from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase
 from stimuli import pipeline
 
 SUFFIX = "_mismatched"  # a twin's name: the condition's name and this
@@ -111,8 +111,8 @@ def _compared(experiment: Experiment) -> list[tuple[Condition, ConditionMotion]]
     """The compared conditions with their motion sources; MismatchError for what forbids it."""
     if experiment.design != Experiment.Design.APPROPRIATENESS:
         raise MismatchError(
-            f"experiment {experiment.slug!r} is a {experiment.get_design_display()!r} "
-            "experiment; mismatched clips are for speech appropriateness (set its design first)"
+            f"experiment {experiment.slug!r} has the design {experiment.design!r}; mismatched "
+            "clips are for speech appropriateness (set its design to 'appropriateness' first)"
         )
     if experiment.has_responses():
         raise MismatchError(
@@ -227,10 +227,6 @@ def _make_job(phrase, condition, twin, motion: ConditionMotion, saved: list) -> 
     fields = {"random_words_seed": source.pk if seed is None else seed}
     if not motion.is_recording:
         return make_job(phrase, twin, ClipJob.Source.TEXT, render, **fields)
-    recorded = _recording_job(source, condition).motion.name
-    with default_storage.open(recorded, "rb") as handle:
-        copy = default_storage.save(
-            f"jobs/motion/{ordering.new_token()}{Path(recorded).suffix}", handle
-        )
+    copy = copy_motion(_recording_job(source, condition).motion.name)
     saved.append(copy)
     return make_job(phrase, twin, ClipJob.Source.MOTION, render, motion=copy, **fields)

@@ -9,7 +9,7 @@ from django.core.files.storage import default_storage
 from django.db import transaction
 
 from evaluation.clips import store
-from evaluation.clips.intake import JobError, local_copy, make_job, save_file
+from evaluation.clips.intake import JobError, copy_motion, local_copy, make_job, save_file
 from evaluation.clips.rules import SUFFIXES
 from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
 from stimuli.manifest import PhraseSpec, StimulusSpec
@@ -151,12 +151,8 @@ def _copy_jobs(source: Experiment, copy: Experiment, saved: list) -> None:
     conditions = {c.name: c for c in copy.conditions.all()}
     jobs = source.clip_jobs.filter(status=ClipJob.Status.DONE, condition__name__in=conditions)
     for job in jobs.select_related("phrase", "condition"):
-        motion = ""
-        if job.motion:
-            with default_storage.open(job.motion.name, "rb") as handle:
-                suffix = Path(job.motion.name).suffix
-                motion = default_storage.save(f"jobs/motion/{ordering.new_token()}{suffix}", handle)
-            saved.append(motion)
+        motion = copy_motion(job.motion.name) if job.motion else ""
+        saved += [motion] if motion else []
         ClipJob.objects.create(
             experiment=copy,
             phrase=phrases[job.phrase.key],
