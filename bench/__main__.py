@@ -11,6 +11,7 @@ BENCHMARKS = (
     "bench.bench_ratelimit",
     "bench.bench_play_timing",
     "bench.bench_align",
+    "bench.bench_holm",
 )
 
 for name in BENCHMARKS:

@@ -365,14 +365,20 @@ def _compare(means_a: dict, means_b: dict, confidence: float) -> dict:
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
-    """Holm-adjusted p-values over the finite ones; NaN stays NaN."""
-    from statsmodels.stats.multitest import multipletests
+    """Holm-adjusted p-values over the finite ones; NaN stays NaN.
 
+    Holm's step-down in NumPy, as statsmodels' ``multipletests(method="holm")`` computes it
+    (checked against it in tests/evaluation/analysis/test_statistics.py): sorted ascending, the
+    k-th smallest times ``m - k``, a running maximum, capped at 1. Not multipletests itself:
+    it runs ``gc.collect()`` on every call, which cost a report page's process 0.1 s a call
+    (``python -m bench.bench_holm`` measures both)."""
     pvalues = np.asarray(pvalues, dtype=float)
     adjusted = np.full(len(pvalues), math.nan)
-    finite = np.isfinite(pvalues)
-    if finite.any():
-        adjusted[finite] = multipletests(pvalues[finite], method="holm")[1]
+    finite = np.flatnonzero(np.isfinite(pvalues))
+    if finite.size:
+        order = finite[np.argsort(pvalues[finite], kind="stable")]
+        steps = pvalues[order] * np.arange(finite.size, 0, -1)
+        adjusted[order] = np.minimum(np.maximum.accumulate(steps), 1.0)
     return [float(p) for p in adjusted]
 
 

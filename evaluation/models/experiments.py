@@ -249,7 +249,8 @@ class Experiment(models.Model):
         ordered by participant, page position and condition.
 
         The letter is the one the participant saw, recomputed from their clip order as
-        :meth:`Participant.clips_at` draws it; times are ISO 8601 in UTC.
+        :meth:`Participant.clips_at` draws it (or read from the page's drawn clips, in the other
+        designs); times are ISO 8601 in UTC.
         """
         ratings = apps.get_model("evaluation", "Rating").objects.filter(
             response__participant__in=self.participants_in(population)
@@ -275,12 +276,16 @@ class Experiment(models.Model):
         for rating in ratings:
             response, condition = rating.response, rating.stimulus.condition
             participant = response.participant
-            stimuli = by_phrase[response.phrase_id]
-            # An attention check on the page is one more clip, after the stimuli (as clips_at).
-            check_id = participant.attention_pages.get(str(response.position))
-            n_clips = len(stimuli) + (str(check_id) in check_ids)
-            order = ordering.clip_order(participant.order_seed, response.position, n_clips)
-            letter = ordering.letters(n_clips)[order.index(stimuli.index(rating.stimulus_id))]
+            if participant.page_clips:  # a design whose pages' clips were drawn at enrolment
+                shown = participant.page_clips[response.position - 1]
+                letter = ordering.letters(len(shown))[shown.index(rating.stimulus_id)]
+            else:
+                stimuli = by_phrase[response.phrase_id]
+                # An attention check on the page is one more clip, after the stimuli (as clips_at).
+                check_id = participant.attention_pages.get(str(response.position))
+                n_clips = len(stimuli) + (str(check_id) in check_ids)
+                order = ordering.clip_order(participant.order_seed, response.position, n_clips)
+                letter = ordering.letters(n_clips)[order.index(stimuli.index(rating.stimulus_id))]
             rows.append(
                 {
                     "experiment": self.slug,

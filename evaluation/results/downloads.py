@@ -104,7 +104,7 @@ def export(
 def _rating_export(experiment: Experiment, fmt: str, population: Population) -> tuple[str, str]:
     from evaluation.analysis import report as results
 
-    rows = rating_rows(experiment, population)
+    rows = experiment.rating_rows(population)
     ratings = results.ratings_from_rows(rows)
     settings = screening_settings(experiment)
     attention = results.attention_outcome(
@@ -148,16 +148,6 @@ def _meta(experiment: Experiment, population: Population) -> dict:
     }
 
 
-def rating_rows(experiment: Experiment, population: Population) -> list[dict]:
-    """:meth:`Experiment.rating_rows`, with the letter a single-stimulus page showed: ``A``
-    (the model recomputes it from a MUSHRA page's clip order, which such a page does not have)."""
-    rows = experiment.rating_rows(population)
-    if experiment.design == Experiment.Design.ACR:
-        for row in rows:
-            row["letter"] = "A"
-    return rows
-
-
 def screening_settings(experiment: Experiment):
     """The experiment's screening rules where they apply (the MUSHRA design), else none."""
     if experiment.design == Experiment.Design.MUSHRA:
@@ -196,7 +186,7 @@ def report(
     if design == Experiment.Design.ACR:
         from evaluation.analysis.opinion_report import build_opinion_report
 
-        rows, names = rating_rows(experiment, population), compared_conditions(experiment)
+        rows, names = experiment.rating_rows(population), compared_conditions(experiment)
         return build_opinion_report(rows, names, figures, population, who)
     from evaluation.analysis import report as results
 

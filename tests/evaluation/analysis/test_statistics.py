@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import optimize, stats
 from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.power import TTestPower
@@ -552,3 +554,21 @@ def test_welch_with_one_group_all_alike_is_exact_and_silent():
         expected = scipy_stats.ttest_ind([60, 60, 60], [40, 55, 47], equal_var=False)
     assert pair.welch_t == pytest.approx(expected.statistic, abs=1e-9)
     assert pair.welch_p == pytest.approx(expected.pvalue, abs=1e-9)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 1.0, 0.05, math.nan])),
+        min_size=0,
+        max_size=12,
+    )
+)
+def test_holm_is_statsmodels_holm_over_the_finite_pvalues(pvalues):
+    from evaluation.analysis.statistics import holm
+
+    adjusted = holm(pvalues)
+    finite = [p for p in pvalues if not math.isnan(p)]
+    expected = iter(multipletests(finite, method="holm")[1] if finite else [])
+    for p, a in zip(pvalues, adjusted, strict=True):
+        assert math.isnan(a) if math.isnan(p) else a == pytest.approx(next(expected), abs=1e-15)
