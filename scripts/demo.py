@@ -8,8 +8,9 @@
    (``evaluation.clips.tasks``): enqueued, then run by two worker processes (``manage.py db_worker
    --batch``, one per core), as a researcher's clips are; the same phrases and conditions as a
    speech appropriateness experiment (``head-motion-2017-appropriateness``), whose mismatched
-   clips the tasks make too (``evaluation.clips.mismatches``); with DEMO_SIMULATED=N, N SIMULATED
-   participants (``manage.py simulate_participants``) so that the report has data;
+   clips the tasks make too (``evaluation.clips.mismatches``), and as a pairwise preference
+   experiment (``head-motion-2017-pairwise``, the same clips); with DEMO_SIMULATED=N, N SIMULATED
+   participants in each (``manage.py simulate_participants``) so that the reports have data;
 5. the background workers (django-tasks' db_worker, one per core) and the web server (gunicorn).
 
 Everything already built is reused, so a second run starts in seconds. Ctrl-C stops both
@@ -50,6 +51,8 @@ WATCH_S = 2.0  # how often the demo looks for a task worker that has died
 ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
 # Opt-in: DEMO_SIMULATED=20 adds 20 SIMULATED participants (once), so the report has data.
 SIMULATED_VARIABLE = "DEMO_SIMULATED"
+# The study's phrases and clips served again in these designs besides its MUSHRA experiment.
+DESIGNS = (("appropriateness", "speech appropriateness"), ("pairwise", "pairwise preference"))
 # As docs/deployment.md says: two workers for two cores, threads so that streaming
 # clips (each page preloads every clip) does not hold a whole worker.
 GUNICORN_ARGS = [
@@ -281,23 +284,23 @@ def make_stimuli(definition, code: str | None) -> None:
     say(f"stimuli: {len(jobs)} clips made and published in {time.monotonic() - started:.0f} s")
 
 
-def ensure_appropriateness(definition) -> str:
-    """The study's phrases and conditions again as a speech appropriateness experiment
-    (docs/designs.md): its matched clips copied from the study's experiment, its mismatched clips
-    drawn and made by the clip tasks (evaluation.clips.mismatches). Reused while the study's
-    stamp is unchanged and it is ready; kept, with a warning, once it has responses. Returns the
-    participant link's path."""
+def ensure_design(definition, design: str) -> str:
+    """The study's phrases and conditions again as a ``design`` experiment (docs/designs.md),
+    slug ``<study>-<design>``: its clips copied from the study's experiment and, for speech
+    appropriateness, its mismatched clips drawn and made by the clip tasks
+    (evaluation.clips.mismatches). Reused while the study's stamp is unchanged and it is ready;
+    kept, with a warning, once it has responses. Returns the participant link's path."""
     from django.core.files.storage import default_storage
 
     from evaluation.clips import mismatches, readiness, study
     from evaluation.models import ClipJob, Experiment
 
-    slug = f"{definition.slug}-appropriateness"
-    stamp_path = STIMULI / "appropriateness-stamp.json"
+    slug = f"{definition.slug}-{design}"
+    stamp_path = STIMULI / f"{design}-stamp.json"
     same = stamp_path.exists() and json.loads(stamp_path.read_text()) == definition.stamp
     existing = Experiment.objects.filter(slug=slug).first()
     if existing is not None and same and not readiness.check(existing):
-        say(f"appropriateness: reusing {slug} and its mismatched clips")
+        say(f"{design}: reusing {slug}")
     elif existing is not None and existing.has_responses():
         say(f"warning: {slug} would be made again but has responses; keeping it")
     else:
@@ -314,18 +317,19 @@ def ensure_appropriateness(definition) -> str:
                 default_storage.delete(name)
         stamp_path.unlink(missing_ok=True)
         source = Experiment.objects.get(slug=definition.slug)
-        copy = study.copy_experiment(source, slug=slug, design="appropriateness", code=code)
-        added = mismatches.add_mismatches(copy)
-        say(f"appropriateness: {len(added.jobs)} mismatched clip tasks, run by {WORKERS} workers")
-        workers = start_workers("--batch", "--interval", "0.2", "--verbosity", "0")
-        while any(w.poll() is None for w in workers):
-            time.sleep(1)
+        copy = study.copy_experiment(source, slug=slug, design=design, code=code)
+        if design == Experiment.Design.APPROPRIATENESS:
+            added = mismatches.add_mismatches(copy)
+            say(f"{design}: {len(added.jobs)} mismatched clip tasks, run by {WORKERS} workers")
+            workers = start_workers("--batch", "--interval", "0.2", "--verbosity", "0")
+            while any(w.poll() is None for w in workers):
+                time.sleep(1)
         if problems := readiness.check(copy):
             failed = ClipJob.objects.filter(experiment=copy).exclude(status="done")
             errors = "; ".join(f"{job}: {job.error or 'not run'}" for job in failed)
             raise SystemExit(f"error: {slug} is not ready: {' '.join(problems)} {errors}")
         stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
-        say(f"appropriateness: mismatched clips made in {time.monotonic() - started:.0f} s")
+        say(f"{design}: {slug} made in {time.monotonic() - started:.0f} s")
     experiment = Experiment.objects.get(slug=slug)
     if experiment.status != Experiment.Status.OPEN:
         experiment.status = Experiment.Status.OPEN
@@ -352,9 +356,9 @@ def ensure_simulated(slug: str, count: int) -> None:
     if count == 0:
         return
     if Participant.objects.filter(experiment__slug=slug, simulated=True).exists():
-        say("simulated participants: already there, keeping them")
+        say(f"simulated participants: already in {slug}, keeping them")
         return
-    say(f"simulated participants: adding {count} (SIMULATED DATA, for the report)")
+    say(f"simulated participants: adding {count} to {slug} (SIMULATED DATA, for the report)")
     run("manage.py", "simulate_participants", slug, "--n", str(count))
 
 
@@ -441,10 +445,14 @@ def main(argv=None) -> int:
         ) from None
     ensure_django()
     link = ensure_experiment(study)
-    say(f"speech appropriateness: http://{ADDRESS}{ensure_appropriateness(study)}")
-    ensure_simulated(STUDY_SLUG, simulated)
-    if simulated:
-        say(f"report: http://{ADDRESS}/staff/experiments/{STUDY_SLUG}/report/?simulated=1")
+    slugs = [STUDY_SLUG]
+    for design, label in DESIGNS:
+        say(f"{label}: http://{ADDRESS}{ensure_design(study, design)}")
+        slugs.append(f"{STUDY_SLUG}-{design}")
+    for slug in slugs:
+        ensure_simulated(slug, simulated)
+        if simulated:
+            say(f"report: http://{ADDRESS}/staff/experiments/{slug}/report/?simulated=1")
     say(f"ready in {time.monotonic() - started:.0f} s")
     return serve(link, procedural)
 

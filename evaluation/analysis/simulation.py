@@ -27,6 +27,13 @@ from evaluation.analysis import appropriateness, pairwise
 DEFAULT_MEANS = {"ground_truth": 69.0, "rnn": 55.0, "random_rnn": 47.0, "encoder_decoder": 38.0}
 # For a condition named otherwise, by its role.
 ROLE_MEANS = {"reference": 69.0, "system": 50.0, "anchor": 20.0}
+# Speech appropriateness: how often a condition's matched clip is preferred to its mismatched
+# one. The random-word control's motion follows no words, so it is no better matched (0.5).
+DEFAULT_MATCHED = {"ground_truth": 0.8, "rnn": 0.7, "random_rnn": 0.5, "encoder_decoder": 0.6}
+ROLE_MATCHED = {"reference": 0.8, "system": 0.6, "anchor": 0.5}
+# Pairwise: Bradley-Terry strengths (log odds) from the condition means, this many score points
+# a unit: ground truth over the encoder-decoder by 31 points is odds of e^2.1, about 8 to 1.
+POINTS_PER_STRENGTH = 15.0
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,25 @@ def condition_means(
         name: float(overrides.get(name, DEFAULT_MEANS.get(name, ROLE_MEANS[role])))
         for name, role in conditions
     }
+
+
+def strengths_from_means(means: Mapping[str, float]) -> dict[str, float]:
+    """SIMULATED Bradley-Terry strengths, centred on 0, from ``means`` (``{name: 0-100}``):
+    one unit per :data:`POINTS_PER_STRENGTH` points."""
+    centre = float(np.mean(list(means.values())))
+    return {name: (mean - centre) / POINTS_PER_STRENGTH for name, mean in means.items()}
+
+
+def matched_preferences(conditions: Sequence[tuple[str, str]]) -> dict[str, float]:
+    """``{name: how often its matched clip is preferred}`` for ``(name, role)`` pairs:
+    :data:`DEFAULT_MATCHED`, else the role's :data:`ROLE_MATCHED`."""
+    return {name: DEFAULT_MATCHED.get(name, ROLE_MATCHED[role]) for name, role in conditions}
+
+
+def category_for(score: float) -> int:
+    """A 0-100 score read as one of the five ACR categories (1 Bad .. 5 Excellent), a band of
+    25 points around each: 0 is Bad, 50 Fair, 100 Excellent."""
+    return int(np.clip(1 + round(score / 25), 1, 5))
 
 
 def simulate_pages(
@@ -73,6 +99,32 @@ def simulate_pages(
     return pages
 
 
+def pair_answer(
+    rng: np.random.Generator,
+    strengths: Mapping[str, float],
+    left: str,
+    right: str,
+    no_preference: float = 0.15,
+) -> int:
+    """One SIMULATED answer to a pair page (+2 .. -2, positive for ``left``): 0 ("no preference")
+    with probability ``no_preference``, else the left clip preferred with the Bradley-Terry
+    probability ``1 / (1 + exp(s_right - s_left))``, as +-1 or +-2 with equal chance."""
+    if rng.random() < no_preference:
+        return 0
+    p_left = 1 / (1 + math.exp(strengths[right] - strengths[left]))
+    return (1 if rng.random() < p_left else -1) * int(rng.integers(1, 3))
+
+
+def matched_score(rng: np.random.Generator, preference: float, no_difference: float = 0.2) -> int:
+    """One SIMULATED appropriateness score (+2 .. -2, positive for the matched clip): 0 with
+    probability ``no_difference``, else the matched clip preferred with probability
+    ``preference``, as +-1 or +-2 with equal chance."""
+    if rng.random() < no_difference:
+        return 0
+    sign = 1 if rng.random() < preference else -1
+    return sign * int(rng.integers(1, 3))
+
+
 def simulate_pair_answers(
     strengths: Mapping[str, float],
     n_participants: int,
@@ -91,11 +143,7 @@ def simulate_pair_answers(
     for person in range(n_participants):
         pages = pairwise.pair_schedule(conditions, n_pages, int(rng.integers(2**32)))
         for page, (left, right) in enumerate(pages, start=1):
-            if rng.random() < no_preference:
-                answer = 0
-            else:
-                p_left = 1 / (1 + math.exp(strengths[right] - strengths[left]))
-                answer = (1 if rng.random() < p_left else -1) * int(rng.integers(1, 3))
+            answer = pair_answer(rng, strengths, left, right, no_preference)
             rows.append(_pair_row(person, page, left, right, answer))
     return rows
 
@@ -119,11 +167,7 @@ def simulate_appropriateness_answers(
     for person in range(n_participants):
         pages = appropriateness.page_schedule(conditions, n_pages, int(rng.integers(2**32)))
         for page, (condition, side) in enumerate(pages, start=1):
-            if rng.random() < no_difference:
-                score = 0
-            else:
-                sign = 1 if rng.random() < matched_preference[condition] else -1
-                score = sign * int(rng.integers(1, 3))
+            score = matched_score(rng, matched_preference[condition], no_difference)
             twin = f"{condition}_mismatched"
             left, right = (condition, twin) if side == "left" else (twin, condition)
             answer = score if side == "left" else -score

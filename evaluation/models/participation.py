@@ -81,14 +81,24 @@ class Participant(models.Model):
 
     @classmethod
     def enrol(
-        cls, experiment: Experiment, external_ids: dict, user_agent: str, browser_key: str = ""
+        cls,
+        experiment: Experiment,
+        external_ids: dict,
+        user_agent: str,
+        browser_key: str = "",
+        seed: int | None = None,
+        **fields,
     ) -> "Participant":
         """A new participant of ``experiment`` with a phrase order drawn for them, and the pages
         on which they meet the experiment's attention checks (:func:`ordering.attention_pages`).
 
-        Raises IntegrityError when this browser or this Prolific id is already enrolled.
+        ``seed`` draws the orders (a new random one by default; simulated participants pass
+        theirs), ``fields`` are stored as given (``simulated``, ``consented_at``).
+
+        Raises IntegrityError when this browser or this Prolific id is already enrolled, and
+        ValueError when the design needs a clip the experiment lacks.
         """
-        seed = ordering.new_seed()
+        seed = ordering.new_seed() if seed is None else seed
         phrase_ids = list(experiment.phrases.values_list("pk", flat=True))
         order = ordering.phrase_order(seed, phrase_ids, experiment.phrases_per_participant_now())
         page_clips = []
@@ -101,7 +111,7 @@ class Participant(models.Model):
             check_ids = []
         return cls.objects.create(
             experiment=experiment,
-            consented_at=timezone.now(),
+            consented_at=fields.pop("consented_at", timezone.now()),
             phrase_order=order,
             page_clips=page_clips,
             order_seed=seed,
@@ -109,6 +119,7 @@ class Participant(models.Model):
             user_agent=user_agent[:500],
             browser_key=browser_key,
             **external_ids,
+            **fields,
         )
 
     @property

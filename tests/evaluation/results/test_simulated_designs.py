@@ -1,0 +1,76 @@
+"""manage.py simulate_participants on the designs beyond MUSHRA: SIMULATED participants enrolled
+as people are, every page's plays recorded as the viewing rule accepts them, and answers drawn
+from known truths that the design's report recovers."""
+
+from io import StringIO
+
+import pytest
+
+from django.core.management import CommandError, call_command
+
+from evaluation.analysis.population import Population
+from evaluation.models import Experiment, PageView, PairAnswer, Participant, Rating
+from evaluation.results import downloads
+from tests.evaluation.factories import add_mismatched_twins, build_experiment
+
+pytestmark = pytest.mark.django_db
+EVERYONE = Population(simulated=True)
+
+
+def simulate(experiment, n=30, seed=1) -> str:
+    out = StringIO()
+    call_command("simulate_participants", experiment.slug, "--n", str(n), "--seed", str(seed),
+                 stdout=out)  # fmt: skip
+    return out.getvalue()
+
+
+def every_page_counts(participant) -> bool:
+    """Whether the server's record of each of the participant's pages passes the viewing rule."""
+    for position in range(1, participant.page_count + 1):
+        clips = participant.clips_at(position)
+        page = PageView.objects.get(participant=participant, position=position).record(clips)
+        if not all(page.viewed().values()):
+            return False
+    return True
+
+
+def test_simulated_pairwise_answers_recover_the_strengths_order(clips):
+    experiment = build_experiment(clips, phrase_count=6, design=Experiment.Design.PAIRWISE)
+    assert "SIMULATED" in simulate(experiment)
+    people = Participant.objects.all()
+    assert people.count() == 30 and all(p.simulated and p.is_complete for p in people)
+    assert PairAnswer.objects.count() == 30 * 6 and Rating.objects.count() == 0
+    assert every_page_counts(people.first())
+    results = downloads.report(experiment, figures=False, population=EVERYONE)
+    strengths = results.strengths
+    assert strengths["ground_truth"] > strengths["rnn"] > strengths["encoder_decoder"]
+    assert results.n_simulated == 30
+
+
+def test_simulated_appropriateness_answers_favour_the_matched_clip_as_set(clips):
+    experiment = build_experiment(clips, phrase_count=8, design=Experiment.Design.APPROPRIATENESS)
+    add_mismatched_twins(experiment, clips)
+    simulate(experiment, n=40)
+    rows = experiment.pair_rows(EVERYONE)
+    assert len(rows) == 40 * 8
+    results = downloads.report(experiment, figures=False, population=EVERYONE)
+    mas = {c.condition: c.mas for c in results.by_condition}
+    assert mas["ground_truth"] > 0.3 and abs(mas["random_rnn"]) < 0.3  # 0.8 and 0.5 preferred
+
+
+def test_simulated_single_stimulus_ratings_are_categories_in_the_means_order(clips):
+    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.ACR)
+    simulate(experiment, n=20)
+    assert Rating.objects.count() == 20 * 12
+    assert set(Rating.objects.values_list("score", flat=True)) <= {1, 2, 3, 4, 5}
+    assert every_page_counts(Participant.objects.first())
+    results = downloads.report(experiment, figures=False, population=EVERYONE)
+    means = {c.condition: c.mean for c in results.before.conditions}
+    assert means["ground_truth"] > means["encoder_decoder"] + 0.5
+
+
+def test_a_design_missing_its_clips_is_a_clear_error_and_adds_no_one(clips):
+    experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.APPROPRIATENESS)
+    with pytest.raises(CommandError, match="needs a condition with a mismatched twin"):
+        simulate(experiment, n=3)
+    assert Participant.objects.count() == 0
