@@ -51,6 +51,9 @@ def problems(facts: ExperimentFacts) -> list[str]:
         found.append(NO_PHRASES)
     if facts.design == "appropriateness" and facts.conditions:
         found += _mismatch_problems(facts)
+    compared = [name for name, _ in facts.conditions if name not in facts.twins]
+    if facts.design == "pairwise" and len(compared) == 1:
+        found.append("It has one condition; a pairwise page compares two: add another.")
     names = [name for name, _ in facts.conditions]
     for key, clips in facts.phrases.items():
         found += _phrase_problems(key, clips, names)

@@ -136,3 +136,12 @@ def test_speech_appropriateness_needs_two_phrases():
     assert problems(appropriateness(phrases)) == [
         "It has one phrase; a mismatched clip takes another phrase's motion: add one."
     ]
+
+
+def test_a_pairwise_experiment_needs_two_conditions():
+    one = [("ground_truth", "reference")]
+    phrases = {"p1": {"ground_truth": clip()}}
+    assert problems(facts(one, phrases, design="pairwise")) == [
+        "It has one condition; a pairwise page compares two: add another."
+    ]
+    assert problems(facts(one, phrases)) == []  # a MUSHRA page of one clip is allowed
