@@ -8,8 +8,8 @@
    (``evaluation.clips.tasks``): enqueued, then run by two worker processes (``manage.py db_worker
    --batch``, one per core), as a researcher's clips are; the same phrases and conditions as a
    speech appropriateness experiment (``head-motion-2017-appropriateness``), whose mismatched
-   clips the tasks make too (``evaluation.clips.mismatches``), and as a pairwise preference
-   experiment (``head-motion-2017-pairwise``, the same clips); with DEMO_SIMULATED=N, N SIMULATED
+   clips the tasks make too (``evaluation.clips.mismatches``), and as pairwise preference and
+   single-stimulus experiments (``head-motion-2017-pairwise``, ``-acr``: the same clips); with DEMO_SIMULATED=N, N SIMULATED
    participants in each (``manage.py simulate_participants``) so that the reports have data;
 5. the background workers (django-tasks' db_worker, one per core) and the web server (gunicorn).
 
@@ -52,7 +52,11 @@ ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
 # Opt-in: DEMO_SIMULATED=20 adds 20 SIMULATED participants (once), so the report has data.
 SIMULATED_VARIABLE = "DEMO_SIMULATED"
 # The study's phrases and clips served again in these designs besides its MUSHRA experiment.
-DESIGNS = (("appropriateness", "speech appropriateness"), ("pairwise", "pairwise preference"))
+DESIGNS = (
+    ("appropriateness", "speech appropriateness"),
+    ("pairwise", "pairwise preference"),
+    ("acr", "single stimulus"),
+)
 # As docs/deployment.md says: two workers for two cores, threads so that streaming
 # clips (each page preloads every clip) does not hold a whole worker.
 GUNICORN_ARGS = [
