@@ -60,7 +60,7 @@ from synthesis.words.timing import Word
 NATIVE_FPS = 100
 N_SPEAKERS = 13
 PIVOT_TO_CENTRE_MM = np.array([0.0, 110.0, 15.0])
-GENERATOR_VERSION = "procedural/1"
+GENERATOR_VERSION = "procedural/2"  # 2: calibrated to people's spread and speed (issue 24)
 PHRASE_PAUSE_S = 0.3  # a silence at least this long ends a phrase
 
 # Rotation columns in the motion array.
@@ -127,6 +127,26 @@ def make_speakers(seed: int, voices: list[str] | None = None) -> list[SpeakerPro
             )
         )
     return speakers
+
+
+@dataclass(frozen=True)
+class MotionGains:
+    """How much each family of rules moves the head: the knobs of the calibration to people.
+
+    ``scripts/calibrate_procedural.py`` prints a grid of these against the corpus's spread and
+    speed (:mod:`synthesis.motion.measures`); the defaults are the values it chose
+    (docs/procedural-corpus.md, "Calibrated to people").
+    """
+
+    sway_deg: float = 5.0  # sd of the slow (0.1 to 0.5 Hz) sway in yaw, times the speaker's scale
+    speech: float = 1.25  # scales the timing-only speech motion (posture, pulses, micro-motion)
+    gesture: float = 1.5  # scales the gestures the words trigger (nods, shakes, tilts, beats)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+GAINS = MotionGains()  # the corpus's gains; MotionGains(0.0, 1.0, 1.0) was procedural/1
 
 
 # -- gesture shapes -------------------------------------------------------------------------------
@@ -199,18 +219,25 @@ def generate_motion(
     speaker: SpeakerProfile,
     rng: np.random.Generator,
     fps: int = NATIVE_FPS,
+    gains: MotionGains | None = None,
 ) -> np.ndarray:
-    """Head motion (T, 6) float32 at ``fps`` for one spoken sentence.
+    """Head motion (T, 6) float64 at ``fps`` for one spoken sentence.
 
     ``words`` are the timings of ``sentence.tokens`` (one per token, same order). The gestures
     follow the token tags (see the module docstring); everything else depends on timing only.
+    ``gains`` (default :data:`GAINS`) scale the rule families. The result is float64: the corpus
+    quantises it before storing it (:func:`synthesis.corpus.store.quantise_motion`), so that it
+    is the same on every CPU.
     """
     if len(words) != len(sentence.tokens):
         raise ValueError(f"{len(words)} timed words for {len(sentence.tokens)} tokens")
+    gains = GAINS if gains is None else gains
     n = max(1, int(round(duration_s * fps)))
     t = np.arange(n) / fps
     rot = np.zeros((n, 3))
     amp = speaker.amplitude
+    speech = gains.speech
+    gesture_amp = amp * gains.gesture
 
     envelope = speaking_envelope(words, t)
     # Slow drift, pulled to rest harder in silence (reversion x1 speaking, x4 silent).
@@ -221,15 +248,19 @@ def generate_motion(
         )
     # Speech-related micro-motion: timing-only information.
     for axis, scale in ((RX, 0.7), (RZ, 0.3), (RY, 0.5)):
-        rot[:, axis] += scale * envelope * _bandlimited_noise(rng, n, fps, 0.5, 4.0)
+        rot[:, axis] += speech * scale * envelope * _bandlimited_noise(rng, n, fps, 0.5, 4.0)
     posture = np.zeros_like(t)
     for w in words:
         posture = np.maximum(posture, _smooth_box(t, w.start_s, w.end_s, ramp_s=0.3))
-        rot[:, RX] += 1.0 * _pulse(t, w.start_s + rng.normal(0, 0.02), 0.1, 0.25)
-    rot[:, RX] -= 2.5 * amp * posture
+        rot[:, RX] += speech * 1.0 * _pulse(t, w.start_s + rng.normal(0, 0.02), 0.1, 0.25)
+    rot[:, RX] -= speech * 2.5 * amp * posture
     for w, following in zip(words, [*words[1:], None], strict=True):
         if following is None or following.start_s - w.end_s >= PHRASE_PAUSE_S:
-            rot[:, RX] += 2.0 * amp * _smooth_box(t, w.start_s, w.end_s, ramp_s=0.25)
+            rot[:, RX] += speech * 2.0 * amp * _smooth_box(t, w.start_s, w.end_s, ramp_s=0.25)
+    # The slow sway of a speaking head (0.1 to 0.5 Hz), mostly in yaw, half as large in pauses.
+    for axis, scale in ((RX, 0.6), (RZ, 0.4), (RY, 1.0)):
+        sway = _bandlimited_noise(rng, n, fps, 0.1, 0.5)
+        rot[:, axis] += gains.sway_deg * amp * scale * (0.5 + 0.5 * posture) * sway
 
     def fires() -> bool:
         return bool(rng.random() < speaker.trigger_probability)
@@ -238,7 +269,7 @@ def generate_motion(
         return s + rng.normal(0.0, speaker.jitter_s)
 
     def gain() -> float:
-        return amp * rng.uniform(0.8, 1.2)
+        return gesture_amp * rng.uniform(0.8, 1.2)
 
     tokens = sentence.tokens
     for i, (token, w) in enumerate(zip(tokens, words, strict=True)):
@@ -272,15 +303,15 @@ def generate_motion(
     if quote and fires():
         side = rng.choice([-1.0, 1.0])
         box = _smooth_box(t, onset(quote[0].start_s), quote[-1].end_s, ramp_s=0.3)
-        rot[:, RY] += side * rng.uniform(8.0, 14.0) * amp * box
-        rot[:, RZ] += side * 2.0 * amp * box
+        rot[:, RY] += side * rng.uniform(8.0, 14.0) * gesture_amp * box
+        rot[:, RZ] += side * 2.0 * gesture_amp * box
     # Questions: a tilt over the last 1.2 s of speech, held to the end, chin slightly up.
     if sentence.is_question and fires():
         end_of_speech = words[-1].end_s
         rise = np.clip((t - (end_of_speech - 1.2)) / 0.6, 0, 1)
         tilt = 0.5 - 0.5 * np.cos(np.pi * rise)
         rot[:, RZ] += speaker.tilt_side * 6.0 * gain() * tilt
-        rot[:, RX] -= 2.0 * amp * tilt
+        rot[:, RX] -= 2.0 * gesture_amp * tilt
 
     rot += np.asarray(speaker.rest_deg)
     motion = np.zeros((n, 6))
@@ -288,7 +319,32 @@ def generate_motion(
     motion[:, 3:] = _coupled_translations(rot) + np.stack(
         [_ou(rng, n, fps, 3.0, 1.5, np.ones(n)) for _ in range(3)], axis=1
     )
-    return motion.astype(np.float32)
+    return motion
+
+
+def speak_utterance(index: int, seed: int, speaker: SpeakerProfile):
+    """Utterance ``index`` of the corpus of ``seed``, spoken by ``speaker`` through eSpeak NG:
+    ``(sentence, speech, words, rng)``, where ``rng`` is the utterance's generator, ready to draw
+    its motion. The grammar is drawn until eSpeak says the sentence in 2 to 10 s."""
+    from synthesis.corpus.grammar import Grammar
+    from synthesis.words import tts
+
+    rng = np.random.default_rng([seed, index])
+    grammar = Grammar(rng)
+    for _attempt in range(50):
+        sentence = grammar.utterance()
+        speech = tts.speak(
+            sentence.text(), voice=speaker.voice, rate_wpm=speaker.rate_wpm, pitch=speaker.pitch
+        )
+        if 2.0 <= speech.duration_s <= 10.0 and len(speech.words) == len(sentence.tokens):
+            break
+    else:
+        raise RuntimeError(f"utterance {index}: no sentence of 2 to 10 s in 50 draws")
+    words = [
+        Word(token.word, w.start_s, w.end_s)
+        for token, w in zip(sentence.tokens, speech.words, strict=True)
+    ]
+    return sentence, speech, words, rng
 
 
 def _coupled_translations(rot_deg: np.ndarray) -> np.ndarray:

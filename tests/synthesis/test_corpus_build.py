@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from synthesis.cli import cli
+from synthesis.corpus import procedural
 from synthesis.corpus.grammar import Grammar
-from synthesis.corpus.store import Corpus, build_procedural
+from synthesis.corpus.store import MOTION_GRID, Corpus, build_procedural
 from synthesis.motion.measures import measure
 from synthesis.words.embeddings import load_default
 from synthesis.words.text import prepare_words, tokenise
@@ -53,6 +54,25 @@ def test_the_build_is_deterministic_whatever_the_number_of_workers(tiny_corpus, 
     assert again.fingerprint() == tiny_corpus.fingerprint()
     a, b = tiny_corpus.utterances[7], again.utterances[7]
     np.testing.assert_array_equal(a.motion.data, b.motion.data)
+
+
+def nudged_motion(*args, **kwargs):
+    """The procedural motion with every sample moved by one ulp, as another CPU's vector units
+    might compute it (module-level, so that the build's worker processes can unpickle it)."""
+    return np.nextafter(procedural.generate_motion(*args, **kwargs), np.inf)
+
+
+@pytest.mark.slow
+def test_samples_an_ulp_apart_store_the_same_motion_and_fingerprint(tmp_path):
+    plain = build_procedural(tmp_path / "plain", n_utterances=6, seed=5, workers=2)
+    nudged = build_procedural(
+        tmp_path / "nudged", n_utterances=6, seed=5, workers=2, motion_rules=nudged_motion
+    )
+    for a, b in zip(plain.utterances, nudged.utterances, strict=True):
+        np.testing.assert_array_equal(a.motion.data, b.motion.data)
+    assert nudged.fingerprint() == plain.fingerprint()
+    steps = plain.utterances[0].motion.data.astype(np.float64) / MOTION_GRID
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-2)  # stored on the grid
 
 
 @pytest.mark.slow

@@ -67,7 +67,8 @@ def test_motion_has_the_contract_shape_and_is_deterministic():
     duration = words[-1].end_s + 0.4
     a = procedural.generate_motion(sentence, words, duration, speaker(), np.random.default_rng(5))
     b = procedural.generate_motion(sentence, words, duration, speaker(), np.random.default_rng(5))
-    assert a.dtype == np.float32 and a.shape == (round(duration * 100), 6)
+    # float64: the corpus quantises it when it stores it (synthesis.corpus.store.quantise_motion)
+    assert a.dtype == np.float64 and a.shape == (round(duration * 100), 6)
     np.testing.assert_array_equal(a, b)
 
 
