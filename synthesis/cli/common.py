@@ -20,13 +20,15 @@ def positive_float(text: str) -> float:
     return value
 
 
-def progress_bar(total: int, desc: str):
-    """A ``progress(done, total)`` callback drawing a tqdm bar on stderr."""
+def progress_bar(total: int | None, desc: str):
+    """A ``progress(done, total)`` callback drawing a tqdm bar on stderr; ``total`` None: the
+    bar takes it from the first call."""
     from tqdm import tqdm
 
     bar = tqdm(total=total, desc=desc, unit="utt", file=sys.stderr, dynamic_ncols=True)
 
     def update(done: int, _total: int) -> None:
+        bar.total = _total
         bar.update(done - bar.n)
         if done == _total:
             bar.close()

@@ -6,13 +6,21 @@ from pathlib import Path
 
 from synthesis import paths
 from synthesis.cli.common import error, positive_int, progress_bar
-from synthesis.corpus.store import format_summary
+from synthesis.corpus.store import SPLITS, format_summary
 from synthesis.motion.skeleton import FIND_CHAIN, UNITS_MM
 
 
 def cmd_corpus_build(args) -> int:
-    from synthesis.corpus.store import CorpusError, build_procedural
+    from synthesis.corpus.store import Corpus, CorpusError, build_procedural
 
+    force = args.force
+    if args.unless_whole and (args.out / "manifest.json").is_file():
+        existing = Corpus.open(args.out)
+        if not existing.partial:
+            print(f"corpus: keeping {args.out}, a whole corpus")
+            return 0
+        print(f"corpus: {args.out} holds the {existing.partial} split only; building the whole")
+        force = True
     try:
         corpus = build_procedural(
             args.out,
@@ -20,8 +28,9 @@ def cmd_corpus_build(args) -> int:
             seed=args.seed,
             workers=args.workers,
             audio=not args.no_audio,
-            force=args.force,
-            progress=None if args.quiet else progress_bar(args.n, "building procedural corpus"),
+            force=force,
+            progress=None if args.quiet else progress_bar(None, "building procedural corpus"),
+            split=args.split,
         )
     except CorpusError as exc:
         return error(str(exc))
@@ -125,6 +134,17 @@ def register(commands) -> None:
         "--force",
         action="store_true",
         help="replace an existing corpus (only once the new one is complete)",
+    )
+    build.add_argument(
+        "--split",
+        choices=SPLITS,
+        help="build only this split of the --n utterances, the same utterances as the whole "
+        "build's (make demo builds the test split)",
+    )
+    build.add_argument(
+        "--unless-whole",
+        action="store_true",
+        help="keep a whole corpus already at --out; replace a one-split build (make models)",
     )
     build.add_argument("--quiet", action="store_true", help="no progress bar")
     build.set_defaults(func=cmd_corpus_build)

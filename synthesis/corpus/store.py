@@ -11,6 +11,9 @@ A corpus is a directory::
 
 The split is 80/10/10 (train/val/test), drawn from a seed over the sorted utterance ids and
 stored in the manifest, so it is the same on every machine and survives adding files elsewhere.
+A procedural build can make one split only (``build_procedural(split="test")``, what ``make
+demo`` shows): the same utterances as the full build's, byte for byte, so the split's
+fingerprint (:meth:`Corpus.fingerprint` with ``split``) is the full build's too.
 
 Corpora are written into a temporary sibling directory and renamed into place at the end, so an
 interrupted build never leaves a half corpus under the final name, and an existing corpus is only
@@ -222,16 +225,32 @@ class Corpus:
             raise ValueError(f"unknown split {name!r}; choose one of {', '.join(SPLITS)}")
         return [self._by_id[i] for i in self.manifest["split"][name]]
 
-    def fingerprint(self) -> str:
+    @property
+    def partial(self) -> str | None:
+        """The one split a partial procedural build made (``"test"``), or None for a whole corpus."""
+        return (self.manifest.get("partial") or {}).get("split")
+
+    def fingerprint(self, split: str | None = None) -> str:
         """A short hash of the utterance records and the split (changes when the data does).
 
         Each record carries a digest of its motion samples as stored, so a change to the motion
         alone changes the fingerprint too. Build times and dates in the manifest are left out, so
         rebuilding the same procedural corpus from the same seed gives the same fingerprint.
+        With ``split``, the hash of that split's records and ids only: the same for a whole
+        corpus and for a partial build of that split.
         """
         digest = hashlib.sha256()
-        digest.update((self.root / "utterances.jsonl").read_bytes())
-        digest.update(json.dumps(self.manifest["split"], sort_keys=True).encode())
+        lines = (self.root / "utterances.jsonl").read_bytes()
+        if split is None:
+            digest.update(lines)
+            digest.update(json.dumps(self.manifest["split"], sort_keys=True).encode())
+            return digest.hexdigest()[:16]
+        ids = [u.id for u in self.split(split)]
+        wanted = set(ids)
+        for line in lines.splitlines(keepends=True):
+            if line.strip() and json.loads(line)["id"] in wanted:
+                digest.update(line)
+        digest.update(json.dumps({split: ids}).encode())
         return digest.hexdigest()[:16]
 
     def summary(self) -> dict:
@@ -260,6 +279,7 @@ class Corpus:
             "speakers": dict(sorted(speakers.items())),
             "split": {name: len(self.manifest["split"][name]) for name in SPLITS},
             "split_seed": self.manifest["split"].get("seed"),
+            "partial": self.manifest.get("partial"),
         }
 
 
@@ -287,6 +307,11 @@ def format_summary(summary: dict) -> str:
         f"split       train {split['train']} / val {split['val']} / test {split['test']} "
         f"(seed {summary['split_seed']})",
     ]
+    if summary.get("partial"):
+        partial = summary["partial"]
+        lines.append(
+            f"partial     the {partial['split']} split only, of a {partial['of']}-utterance build"
+        )
     if "head_motion" in summary:
         m = summary["head_motion"]
         lines.append(
@@ -327,12 +352,14 @@ class CorpusWriter:
     def add(self, record: dict) -> None:
         self.records.append(record)
 
-    def commit(self, manifest: dict, split_seed: int) -> "Corpus":
+    def commit(self, manifest: dict, split_seed: int, split: dict | None = None) -> "Corpus":
+        """Write the manifest and records and rename the corpus into place. ``split`` (lists of
+        ids per split name) replaces the split drawn from ``split_seed``: a partial build's."""
         ids = [r["id"] for r in self.records]
         if len(set(ids)) != len(ids):
             raise CorpusError("duplicate utterance ids")
         self.records.sort(key=lambda r: r["id"])
-        split = split_ids(ids, split_seed)
+        split = split_ids(ids, split_seed) if split is None else split
         manifest = {
             "format": FORMAT,
             **manifest,
@@ -410,13 +437,16 @@ def build_procedural(
     audio: bool = True,
     force: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    split: str | None = None,
     motion_rules: Callable | None = None,
 ) -> Corpus:
     """Generate the procedural corpus (see :mod:`synthesis.corpus.procedural`) into ``out_dir``
     (default :func:`synthesis.paths.corpus_dir`).
 
     Deterministic from ``seed`` whatever ``workers`` is, and the same on every CPU (the motion
-    is stored quantised: :func:`quantise_motion`). ``motion_rules`` replaces
+    is stored quantised: :func:`quantise_motion`). ``split`` ("train", "val" or "test") builds
+    only that split of the ``n_utterances`` build, the same utterances as the whole build's; the
+    manifest says so under ``"partial"``. ``motion_rules`` replaces
     ``procedural.generate_motion`` (same arguments; picklable, since workers call it), for
     tests. ``progress(done, total)`` is called as utterances finish. Raises
     :class:`CorpusError` if ``out_dir`` exists and ``force`` is false.
@@ -426,19 +456,30 @@ def build_procedural(
     out_dir = paths.corpus_dir() if out_dir is None else out_dir
     if n_utterances < 1:
         raise ValueError(f"n_utterances must be at least 1, got {n_utterances}")
+    if split is not None and split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
     started = time.monotonic()
     voices = [v for v in procedural.VOICES if _voice_works(v)] or ["en-us"]
     speakers = procedural.make_speakers(seed, voices)
+    ids = [_utterance_id(speakers[i % len(speakers)], i) for i in range(n_utterances)]
+    # The whole build's split is known from the ids alone, before anything is built.
+    kept_split = None
+    indices = range(n_utterances)
+    if split is not None:
+        whole = split_ids(ids, seed)
+        kept_split = {name: whole[name] if name == split else [] for name in SPLITS}
+        wanted = set(whole[split])
+        indices = [i for i, uid in enumerate(ids) if uid in wanted]
     writer = CorpusWriter(out_dir, force=force)
     try:
         jobs = [
             (i, seed, speakers[i % len(speakers)], str(writer.tmp), audio, motion_rules)
-            for i in range(n_utterances)
+            for i in indices
         ]
         for done, record in enumerate(_map(_procedural_utterance, jobs, workers), start=1):
             writer.add(record)
             if progress:
-                progress(done, n_utterances)
+                progress(done, len(jobs))
         manifest = {
             "name": "procedural",
             "procedural": True,
@@ -454,7 +495,9 @@ def build_procedural(
             },
             "speakers": [s.to_dict() for s in speakers],
         }
-        return writer.commit(manifest, split_seed=seed)
+        if split is not None:
+            manifest["partial"] = {"split": split, "of": n_utterances}
+        return writer.commit(manifest, split_seed=seed, split=kept_split)
     except BaseException:
         writer.abort()
         raise

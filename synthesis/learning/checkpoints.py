@@ -3,7 +3,8 @@
 A checkpoint (format ``headmotion-checkpoint/1``) is one ``torch.save`` dictionary that
 describes itself: the model kind and ``asdict`` of its config (enough to rebuild it), its
 weights, the training data's normalisation statistics and variances, the seed, the corpus
-fingerprint and the metrics. Training adds its resume state under ``"resume"``;
+fingerprint (of the whole corpus and of each split: ``make demo`` checks the test split's
+against a corpus built for that split only) and the metrics. Training adds its resume state under ``"resume"``;
 :func:`strip_checkpoint` removes it to keep a committed file small.
 """
 
@@ -50,6 +51,9 @@ class LoadedModel:
     seed: int = 0
     data_fingerprint: str = ""
     metrics: dict = field(default_factory=dict)
+    split_fingerprints: dict = field(
+        default_factory=dict
+    )  # {split name: corpus.fingerprint(split)}
     path: Path | None = None
 
 
@@ -68,7 +72,7 @@ def checkpoint_dict(
 
     ``weights`` is the model's state_dict. ``trained_on`` carries the training data's
     ``input_kind``, ``target``, ``embedding``, ``norm_out``, ``train_variance``, ``mean_pose``,
-    ``fps`` and ``data_fingerprint``: the ``PreparedData`` being trained on, or a
+    ``fps``, ``data_fingerprint`` and ``split_fingerprints``: the ``PreparedData`` being trained on, or a
     :class:`LoadedModel`. ``extra`` keys (training's resume state) are added last.
     """
     import datetime
@@ -86,6 +90,7 @@ def checkpoint_dict(
         "mean_pose": [float(v) for v in trained_on.mean_pose],
         "seed": int(seed),
         "data_fingerprint": trained_on.data_fingerprint,
+        "split_fingerprints": dict(trained_on.split_fingerprints),
         "fps": float(trained_on.fps),
         "metrics": dict(metrics),
         "state_dict": {k: v.detach().cpu().clone() for k, v in weights.items()},
@@ -177,6 +182,7 @@ def loaded_from_dict(
         seed=int(checkpoint.get("seed", 0)),
         data_fingerprint=checkpoint.get("data_fingerprint", ""),
         metrics=dict(checkpoint.get("metrics", {})),
+        split_fingerprints=dict(checkpoint.get("split_fingerprints", {})),
         path=path,
     )
 

@@ -59,6 +59,9 @@ class PreparedData:
     fps: float
     data_fingerprint: str  # corpus fingerprint
     embedding: dict  # {"name", "dim", "fingerprint"}
+    split_fingerprints: dict = field(
+        default_factory=dict
+    )  # {split name: Corpus.fingerprint(split)}
 
 
 def frame_timing(words: Sequence[Word], n_frames: int, fps: float = FPS) -> np.ndarray:
@@ -220,6 +223,7 @@ def prepare(
         fps=float(fps),
         data_fingerprint=corpus_fp,
         embedding=embedding,
+        split_fingerprints={name: corpus.fingerprint(name) for name in SPLITS},
     )
 
 

@@ -68,9 +68,9 @@ class TinyCorpus:
     def split(self, name):
         return self._splits[name]
 
-    def fingerprint(self) -> str:
-        digest = hashlib.sha256()
-        for u in self.utterances:
+    def fingerprint(self, split: str | None = None) -> str:
+        digest = hashlib.sha256(b"" if split is None else split.encode())
+        for u in self.utterances if split is None else self.split(split):
             digest.update(u.id.encode())
             digest.update(u.motion.data.tobytes())
         return digest.hexdigest()

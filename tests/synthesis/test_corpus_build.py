@@ -76,6 +76,35 @@ def test_samples_an_ulp_apart_store_the_same_motion_and_fingerprint(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_one_split_build_makes_that_split_of_the_whole_build(tiny_corpus, tmp_path):
+    test_only = build_procedural(
+        tmp_path / "test-only", n_utterances=30, seed=5, workers=2, split="test"
+    )
+    assert test_only.partial == "test" and tiny_corpus.partial is None
+    assert [u.id for u in test_only.utterances] == [u.id for u in tiny_corpus.split("test")]
+    assert test_only.split("train") == [] and test_only.summary()["partial"]["of"] == 30
+    assert test_only.fingerprint("test") == tiny_corpus.fingerprint("test")
+    assert test_only.fingerprint() != tiny_corpus.fingerprint()
+    assert tiny_corpus.fingerprint("val") != tiny_corpus.fingerprint("test")
+    whole = tiny_corpus.split("test")[0]
+    np.testing.assert_array_equal(test_only[whole.id].motion.data, whole.motion.data)
+
+
+@pytest.mark.slow
+def test_build_unless_whole_keeps_a_whole_corpus_and_replaces_a_one_split_build(
+    tiny_corpus, tmp_path, capsys
+):
+    args = ["corpus", "build", "--n", "5", "--seed", "5", "--quiet", "--no-audio"]
+    out = tmp_path / "c"
+    assert cli([*args, "--out", str(out), "--split", "test"]) == 0
+    assert "partial     the test split only, of a 5-utterance build" in capsys.readouterr().out
+    assert cli([*args, "--out", str(out), "--unless-whole"]) == 0
+    assert Corpus.open(out).partial is None and len(Corpus.open(out)) == 5
+    assert cli([*args, "--out", str(out), "--unless-whole"]) == 0
+    assert "keeping" in capsys.readouterr().out
+
+
+@pytest.mark.slow
 def test_corpus_info_prints_size_duration_speakers_and_split(tiny_corpus, capsys):
     assert cli(["corpus", "info", str(tiny_corpus.root)]) == 0
     out = capsys.readouterr().out

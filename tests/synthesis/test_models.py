@@ -139,6 +139,7 @@ def _loaded(model, kind, config) -> LoadedModel:
         seed=7,
         data_fingerprint="corpus-fp",
         metrics={"val_loss": 0.5},
+        split_fingerprints={"test": "test-fp"},
     )
 
 
@@ -154,6 +155,7 @@ def test_a_checkpoint_round_trips_and_predicts_identically(seed, tmp_path, kind)
     loaded = load_checkpoint(path)
     assert loaded.kind == kind and loaded.config == config and loaded.seed == 7
     assert loaded.metrics == {"val_loss": 0.5} and loaded.data_fingerprint == "corpus-fp"
+    assert loaded.split_fingerprints == {"test": "test-fp"}
     np.testing.assert_array_equal(loaded.train_variance, np.full(12, 2.0))
     assert not loaded.model.training
     x, lengths = torch.randn(2, 6, 5), torch.tensor([6, 4])

@@ -63,14 +63,16 @@ def test_a_training_checkpoint_holds_the_best_weights_and_the_resume_state(data,
     checkpoint = read_checkpoint(path)
     assert list(checkpoint) == [
         *("format", "model", "config", "input_kind", "target", "embedding", "norm_out"),
-        *("train_variance", "mean_pose", "seed", "data_fingerprint", "fps", "metrics"),
-        *("state_dict", "created", "versions", "resume", "epoch", "best"),
+        *("train_variance", "mean_pose", "seed", "data_fingerprint", "split_fingerprints"),
+        *("fps", "metrics", "state_dict", "created", "versions", "resume", "epoch", "best"),
     ]
     assert list(checkpoint["resume"]) == [
         *("train_config", "model_config", "model_state", "optimizer", "best", "history"),
         *("epoch", "numpy_rng", "torch_rng", "finished"),
     ]
     assert checkpoint["resume"]["finished"] and checkpoint["epoch"] == 3
+    # make demo checks the test split's against a corpus built for that split only
+    assert sorted(checkpoint["split_fingerprints"]) == ["test", "train", "val"]
     assert checkpoint["best"] == checkpoint["resume"]["best"]["epoch"] == result.best_epoch
     for key, value in result.loaded.model.state_dict().items():
         torch.testing.assert_close(checkpoint["state_dict"][key], value)
