@@ -81,10 +81,11 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m bench
 
-# Retrain the committed checkpoints on the procedural corpus (about 30 minutes on two cores),
-# then write their metrics on the test split.
+# Retrain the committed checkpoints on the whole procedural corpus (docs/models.md: about 30
+# minutes on two shared cores), then write their metrics on the test split. The corpus is built
+# unless it is whole already (a demo's build of the test split only is replaced).
 models: $(STAMP)
-	@[ -f var/corpus/manifest.json ] || $(PY) -m synthesis corpus build
+	$(PY) -m synthesis corpus build --unless-whole
 	$(PY) -m synthesis train --model rnn --arch 300F-200R-200R --threads 1 --epochs 40 --strip
 	$(PY) -m synthesis train --model encdec --threads 1 --epochs 40 --strip
 	$(PY) -m synthesis train --model encdec_attention --threads 1 --epochs 40 --strip

@@ -1,7 +1,9 @@
 """``make demo``: build what the study's survey needs, then serve it on http://127.0.0.1:8000.
 
-1. the procedural corpus (var/corpus; 1.5 to 3 minutes the first time) - PROCEDURAL DATA;
-2. the trained models (committed under models/; docs/models.md says why);
+1. the procedural corpus's test split, where the study's phrases come from (var/corpus; the
+   same 235 utterances as the whole build's, in about 20 s the first time) - PROCEDURAL DATA;
+2. the trained models (committed under models/; docs/models.md says why), checked against the
+   test split's fingerprint that they record;
 3. the database (var/db.sqlite3), an admin account and the study's experiment
    (``stimuli.study.definition``: its conditions, their models, 9 test phrases);
 4. the study's stimuli, 9 phrases x 4 conditions, made by the app's own background tasks
@@ -75,7 +77,8 @@ def run(*args: str) -> None:
 
 
 def ensure_corpus() -> bool:
-    """Build the procedural corpus unless there is a corpus; returns whether it is procedural."""
+    """Build the procedural corpus's test split unless there is a corpus (whole, or that split);
+    returns whether it is procedural. ``make models`` builds the whole corpus over it."""
     from synthesis.cli.common import progress_bar
     from synthesis.corpus.store import Corpus, build_procedural, format_summary
 
@@ -87,9 +90,9 @@ def ensure_corpus() -> bool:
             f"error: {CORPUS} (HEADMOTION_CORPUS) is not a corpus; import your recordings into it "
             f"first: python -m synthesis corpus import RECORDINGS/ --out {CORPUS}"
         )
-    say("corpus: building the procedural corpus (1.5 to 3 minutes on two cores)")
+    say("corpus: building the procedural corpus's test split, the study's phrases (about 20 s)")
     started = time.monotonic()
-    build_procedural(CORPUS, progress=progress_bar(2350, "procedural corpus"))
+    build_procedural(CORPUS, split="test", progress=progress_bar(None, "procedural test split"))
     say(f"corpus: built in {time.monotonic() - started:.0f} s")
     print(format_summary(Corpus.open(CORPUS).summary()))
     return True
@@ -108,8 +111,19 @@ def _train_command(name: str) -> str:
     )
 
 
+def trained_on(checkpoint: dict, corpus) -> tuple[str, str]:
+    """``(recorded, built)``: the fingerprint of the corpus ``checkpoint`` was trained on and
+    ``corpus``'s, both of the test split (what the survey shows) when the checkpoint records
+    it, else of the whole corpus (checkpoints from before they recorded their splits')."""
+    recorded = checkpoint.get("split_fingerprints", {}).get("test")
+    if recorded:
+        return recorded, corpus.fingerprint("test")
+    return checkpoint.get("data_fingerprint"), corpus.fingerprint()
+
+
 def ensure_models(procedural: bool) -> None:
-    """Check that rnn.pt and encdec.pt are there and were trained on this corpus.
+    """Check that rnn.pt and encdec.pt are there and were trained on this corpus: on the same
+    test split (the study's phrases), which a demo's one-split build has as the whole build.
 
     On the procedural corpus other training data is only warned about; on your own corpus it is
     refused (the survey would compare your recordings with models of other data), and the
@@ -118,17 +132,17 @@ def ensure_models(procedural: bool) -> None:
     from synthesis.corpus.store import Corpus
     from synthesis.learning.checkpoints import read_checkpoint
 
-    fingerprint = Corpus.open(CORPUS).fingerprint()
+    corpus = Corpus.open(CORPUS)
     for name in ("rnn", "encdec"):
         path = MODELS / f"{name}.pt"
         how = "`make models`" if procedural else _train_command(name)
         if not path.exists():
             raise SystemExit(f"error: {path} is missing; train it with {how}")
-        trained_on = read_checkpoint(path).get("data_fingerprint")
-        if trained_on == fingerprint:
+        recorded, built = trained_on(read_checkpoint(path), corpus)
+        if recorded == built:
             continue
         message = (
-            f"{path} was trained on corpus {trained_on}, this corpus is {fingerprint}; "
+            f"{path} was trained on corpus {recorded}, this corpus is {built}; "
             f"train it on this one with {how}"
         )
         if not procedural:
