@@ -1,8 +1,9 @@
 """The committed checkpoints give the same motion as before the restructure.
 
-``tests/data/checkpoint_predictions.npz`` was written by this module's ``compute()`` at commit
-ce3b6ea (the last commit with the flat ``synthesis/`` layout) through the same public calls. If
-a change to the models or the synthesis chain is meant to change predictions, regenerate it with
+``tests/data/checkpoint_predictions.npz`` was written by this module's ``compute()`` (first at
+commit ce3b6ea, the last with the flat ``synthesis/`` layout; again on 2026-12-25 for the
+checkpoints retrained on the ``procedural/2`` corpus) through the same public calls. If a change
+to the models or the synthesis chain is meant to change predictions, regenerate it with
 ``python -m tests.synthesis.test_checkpoint_predictions`` and say so in the commit.
 """
 
