@@ -10,7 +10,8 @@ they do not depend on the Euler convention:
 - **speed**: the mean geodesic angle between frames 0.2 s apart (:data:`LAG_S`), per second.
 
 Issue 24 measured two public speakers this way at 7.9 and 12.5 degrees of spread and 21.5 and
-29.0 degrees per second, and the procedural corpus at 3.6 degrees and 15 degrees per second.
+29.0 degrees per second; the procedural corpus measured 3.8 degrees and 15.1 degrees per second
+with its first rules and 9.0 and 25.6 once calibrated (``procedural/2``; PROCEDURAL DATA).
 ``python -m synthesis corpus info`` prints both figures for any corpus.
 """
 
