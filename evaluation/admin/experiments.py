@@ -17,7 +17,7 @@ from django.utils.html import format_html, format_html_join
 
 from evaluation.admin.clip_pages import ClipTasksAdmin
 from evaluation.admin.uploads import ClipUploadAdmin
-from evaluation.clips import readiness
+from evaluation.clips import mismatches, readiness
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -25,6 +25,7 @@ from evaluation.models import (
     Condition,
     Experiment,
     PageView,
+    PairAnswer,
     Participant,
     Phrase,
     Rating,
@@ -115,7 +116,7 @@ class ExperimentForm(forms.ModelForm):
         if data.get("status") == Experiment.Status.OPEN and opening:
             candidate = Experiment(pk=self.instance.pk, **{
                 name: data[name] for name in (
-                    "scale", "screen_study_threshold", "screen_bs1534_reference",
+                    "scale", "design", "screen_study_threshold", "screen_bs1534_reference",
                     "screen_bs1534_anchor",
                 ) if name in data
             })  # fmt: skip
@@ -130,13 +131,15 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     form = ExperimentForm
     # Django 6's default for a return link typed without a scheme; silences its warning now.
     formfield_overrides = {models.URLField: {"assume_scheme": "https"}}
-    list_display = ["title", "slug", "status", "scale", "phrase_count", "participant_count", "link"]
-    list_filter = ["status", "scale"]
+    list_display = [
+        "title", "slug", "design", "status", "scale", "phrase_count", "participant_count", "link",
+    ]  # fmt: skip
+    list_filter = ["status", "design", "scale"]
     search_fields = ["title", "slug"]
     filter_horizontal = ["collaborators"]
     readonly_fields = ["code", "created_at", "ready", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
-    actions = ["open_experiments", "close_experiments"]
+    actions = ["open_experiments", "close_experiments", "add_mismatched_clips"]
 
     def get_queryset(self, request):
         return Experiment.objects.visible_to(request.user).annotate(
@@ -184,6 +187,8 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
         """Only a superuser gives an experiment to another owner; its owner (or a superuser)
         chooses its collaborators."""
         fields = list(super().get_readonly_fields(request, obj))
+        if obj is not None and obj.has_responses():
+            fields.append("design")  # answers of one design cannot be read as another's
         if not request.user.is_superuser:
             fields.append("owner")
             if obj is not None and obj.owner_id != request.user.pk:
@@ -278,6 +283,20 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     def close_experiments(self, request, queryset):
         queryset.update(status=Experiment.Status.CLOSED)
 
+    @admin.action(description="Add mismatched clips", permissions=["change"])
+    def add_mismatched_clips(self, request, queryset):
+        """Speech appropriateness: draw the mismatches and queue the mismatched clips
+        (``manage.py add_mismatches``, with its default seed); say what was done or why not."""
+        for experiment in queryset:
+            try:
+                added = mismatches.add_mismatches(experiment)
+            except mismatches.MismatchError as error:
+                self.message_user(request, f"{experiment.title}: {error}", messages.ERROR)
+            else:
+                self.message_user(
+                    request, f"{experiment.title}: {added.summary()}", messages.SUCCESS
+                )
+
 
 @admin.register(Condition)
 class ConditionAdmin(VisibleByExperiment, admin.ModelAdmin):
@@ -362,6 +381,16 @@ class RatingInline(admin.TabularInline):
     can_delete = False
 
 
+class PairAnswerInline(admin.TabularInline):
+    model = PairAnswer
+    extra = 0
+    fields = readonly_fields = [
+        "left", "right", "answer", "left_play_count", "left_seconds_played", "right_play_count",
+        "right_seconds_played",
+    ]  # fmt: skip
+    can_delete = False
+
+
 class AttentionAnswerInline(admin.TabularInline):
     model = AttentionAnswer
     extra = 0
@@ -374,7 +403,7 @@ class ResponseAdmin(VisibleByExperiment, admin.ModelAdmin):
     experiment_path = EXPERIMENT_PATHS[Response]
     list_display = ["participant", "phrase", "position", "submitted_at", "time_on_page_s"]
     list_filter = [only_visible("participant__experiment")]
-    inlines = [RatingInline, AttentionAnswerInline]
+    inlines = [RatingInline, PairAnswerInline, AttentionAnswerInline]
 
 
 @admin.register(Rating)

@@ -11,6 +11,8 @@ A corpus is a directory::
 
 The split is 80/10/10 (train/val/test), drawn from a seed over the sorted utterance ids and
 stored in the manifest, so it is the same on every machine and survives adding files elsewhere.
+Utterances cut from one recorded take (records with the same ``take``) are drawn as one, so
+that every piece of a take lands in the same split (:func:`split_groups`).
 A procedural build can make one split only (``build_procedural(split="test")``, what ``make
 demo`` shows): the same utterances as the full build's, byte for byte, so the split's
 fingerprint (:meth:`Corpus.fingerprint` with ``split``) is the full build's too.
@@ -26,7 +28,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -73,6 +75,18 @@ def split_ids(ids: Iterable[str], seed: int, fractions=SPLIT_FRACTIONS) -> dict[
         "val": sorted(permuted[n_train : n_train + n_val]),
         "test": sorted(permuted[n_train + n_val :]),
     }
+
+
+def split_groups(groups: Mapping[str, str], seed: int) -> dict[str, list[str]]:
+    """:func:`split_ids` drawn over groups: ``groups`` maps each id to its group (the take it
+    was cut from), the groups are split, and every id goes where its group went. When each id
+    is its own group this is exactly :func:`split_ids` over the ids."""
+    by_group = split_ids(set(groups.values()), seed)
+    where = {group: name for name, members in by_group.items() for group in members}
+    split: dict[str, list[str]] = {name: [] for name in SPLITS}
+    for utterance_id, group in groups.items():
+        split[where[group]].append(utterance_id)
+    return {name: sorted(ids) for name, ids in split.items()}
 
 
 @dataclass
@@ -359,7 +373,9 @@ class CorpusWriter:
         if len(set(ids)) != len(ids):
             raise CorpusError("duplicate utterance ids")
         self.records.sort(key=lambda r: r["id"])
-        split = split_ids(ids, split_seed) if split is None else split
+        if split is None:
+            takes = {r["id"]: r.get("take", r["id"]) for r in self.records}
+            split = split_groups(takes, split_seed)
         manifest = {
             "format": FORMAT,
             **manifest,
