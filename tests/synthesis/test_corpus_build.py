@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from synthesis.cli import cli
+from synthesis.corpus import procedural
 from synthesis.corpus.grammar import Grammar
-from synthesis.corpus.store import Corpus, build_procedural
+from synthesis.corpus.store import MOTION_GRID, Corpus, build_procedural
 from synthesis.motion.measures import measure
 from synthesis.words.embeddings import load_default
 from synthesis.words.text import prepare_words, tokenise
@@ -53,6 +54,54 @@ def test_the_build_is_deterministic_whatever_the_number_of_workers(tiny_corpus, 
     assert again.fingerprint() == tiny_corpus.fingerprint()
     a, b = tiny_corpus.utterances[7], again.utterances[7]
     np.testing.assert_array_equal(a.motion.data, b.motion.data)
+
+
+def nudged_motion(*args, **kwargs):
+    """The procedural motion with every sample moved by one ulp, as another CPU's vector units
+    might compute it (module-level, so that the build's worker processes can unpickle it)."""
+    return np.nextafter(procedural.generate_motion(*args, **kwargs), np.inf)
+
+
+@pytest.mark.slow
+def test_samples_an_ulp_apart_store_the_same_motion_and_fingerprint(tmp_path):
+    plain = build_procedural(tmp_path / "plain", n_utterances=6, seed=5, workers=2)
+    nudged = build_procedural(
+        tmp_path / "nudged", n_utterances=6, seed=5, workers=2, motion_rules=nudged_motion
+    )
+    for a, b in zip(plain.utterances, nudged.utterances, strict=True):
+        np.testing.assert_array_equal(a.motion.data, b.motion.data)
+    assert nudged.fingerprint() == plain.fingerprint()
+    steps = plain.utterances[0].motion.data.astype(np.float64) / MOTION_GRID
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-2)  # stored on the grid
+
+
+@pytest.mark.slow
+def test_a_one_split_build_makes_that_split_of_the_whole_build(tiny_corpus, tmp_path):
+    test_only = build_procedural(
+        tmp_path / "test-only", n_utterances=30, seed=5, workers=2, split="test"
+    )
+    assert test_only.partial == "test" and tiny_corpus.partial is None
+    assert [u.id for u in test_only.utterances] == [u.id for u in tiny_corpus.split("test")]
+    assert test_only.split("train") == [] and test_only.summary()["partial"]["of"] == 30
+    assert test_only.fingerprint("test") == tiny_corpus.fingerprint("test")
+    assert test_only.fingerprint() != tiny_corpus.fingerprint()
+    assert tiny_corpus.fingerprint("val") != tiny_corpus.fingerprint("test")
+    whole = tiny_corpus.split("test")[0]
+    np.testing.assert_array_equal(test_only[whole.id].motion.data, whole.motion.data)
+
+
+@pytest.mark.slow
+def test_build_unless_whole_keeps_a_whole_corpus_and_replaces_a_one_split_build(
+    tiny_corpus, tmp_path, capsys
+):
+    args = ["corpus", "build", "--n", "5", "--seed", "5", "--quiet", "--no-audio"]
+    out = tmp_path / "c"
+    assert cli([*args, "--out", str(out), "--split", "test"]) == 0
+    assert "partial     the test split only, of a 5-utterance build" in capsys.readouterr().out
+    assert cli([*args, "--out", str(out), "--unless-whole"]) == 0
+    assert Corpus.open(out).partial is None and len(Corpus.open(out)) == 5
+    assert cli([*args, "--out", str(out), "--unless-whole"]) == 0
+    assert "keeping" in capsys.readouterr().out
 
 
 @pytest.mark.slow
