@@ -302,16 +302,22 @@ def make_stimuli(definition, code: str | None) -> None:
     say(f"stimuli: {len(jobs)} clips made and published in {time.monotonic() - started:.0f} s")
 
 
-def ensure_design(definition, design: str) -> str:
+# A clip job still on its way (ClipJob.Status): queued, rendering, or waiting for its phrase.
+MAKING = ("queued", "running", "rendered")
+
+
+def ensure_design(definition, design: str) -> tuple[str, bool]:
     """The study's phrases and conditions again as a ``design`` experiment (docs/designs.md),
     slug ``<study>-<design>``: its clips copied from the study's experiment and, for speech
-    appropriateness, its mismatched clips drawn and made by the clip tasks
-    (evaluation.clips.mismatches). Reused while the study's stamp is unchanged and it is ready;
-    kept, with a warning, once it has responses. Returns the participant link's path."""
+    appropriateness, its mismatched clips drawn and queued for the clip tasks
+    (evaluation.clips.mismatches), which the serving workers make while the survey is up
+    (:func:`finish_design` opens it once they are done). Reused while the study's stamp is
+    unchanged and it is ready; kept, with a warning, once it has responses. Returns the
+    participant link's path and whether clips are still to be made."""
     from django.core.files.storage import default_storage
 
     from evaluation.clips import mismatches, readiness, study
-    from evaluation.models import ClipJob, Experiment
+    from evaluation.models import Experiment
 
     slug = f"{definition.slug}-{design}"
     stamp_path = STIMULI / f"{design}-stamp.json"
@@ -321,6 +327,9 @@ def ensure_design(definition, design: str) -> str:
         say(f"{design}: reusing {slug}")
     elif existing is not None and existing.has_responses():
         say(f"warning: {slug} would be made again but has responses; keeping it")
+    elif same and existing and existing.clip_jobs.filter(status__in=MAKING).exists():
+        say(f"{design}: {slug}'s clips are still being made; the workers go on with them")
+        return f"/s/{existing.code}/", True
     else:
         started, code = time.monotonic(), existing.code if existing else None
         if existing is not None:
@@ -336,18 +345,41 @@ def ensure_design(definition, design: str) -> str:
         stamp_path.unlink(missing_ok=True)
         source = Experiment.objects.get(slug=definition.slug)
         copy = study.copy_experiment(source, slug=slug, design=design, code=code)
+        stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
         if design == Experiment.Design.APPROPRIATENESS:
             added = mismatches.add_mismatches(copy)
-            say(f"{design}: {len(added.jobs)} mismatched clip tasks, run by {WORKERS} workers")
-            workers = start_workers("--batch", "--interval", "0.2", "--verbosity", "0")
-            while any(w.poll() is None for w in workers):
-                time.sleep(1)
-        if problems := readiness.check(copy):
-            failed = ClipJob.objects.filter(experiment=copy).exclude(status="done")
-            errors = "; ".join(f"{job}: {job.error or 'not run'}" for job in failed)
-            raise SystemExit(f"error: {slug} is not ready: {' '.join(problems)} {errors}")
-        stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
+            say(
+                f"{design}: {len(added.jobs)} mismatched clip tasks queued; the workers make them "
+                "while the survey is up, and its link opens once they are done"
+            )
+            return f"/s/{copy.code}/", True
+        finish_design(slug)
         say(f"{design}: {slug} made in {time.monotonic() - started:.0f} s")
+    return _opened(slug), False
+
+
+def finish_design(slug: str, simulated: int = 0) -> bool:
+    """Open ``slug`` once its clips are all made (and add ``simulated`` participants); whether
+    it is open. A clip task that failed stops the demo with its error."""
+    from evaluation.clips import readiness
+    from evaluation.models import ClipJob, Experiment
+
+    experiment = Experiment.objects.get(slug=slug)
+    if problems := readiness.check(experiment):
+        jobs = ClipJob.objects.filter(experiment=experiment)
+        if failed := list(jobs.filter(status=ClipJob.Status.FAILED)):
+            errors = "; ".join(f"{job}: {job.error}" for job in failed)
+            raise SystemExit(f"error: {slug} is not ready: {' '.join(problems)} {errors}")
+        return False
+    _opened(slug)
+    ensure_simulated(slug, simulated)
+    return True
+
+
+def _opened(slug: str) -> str:
+    """Open ``slug`` if it is not; its participant link's path."""
+    from evaluation.models import Experiment
+
     experiment = Experiment.objects.get(slug=slug)
     if experiment.status != Experiment.Status.OPEN:
         experiment.status = Experiment.Status.OPEN
@@ -395,7 +427,10 @@ def _stop(signum, frame):
     raise KeyboardInterrupt
 
 
-def serve(link: str, procedural: bool) -> int:
+def serve(link: str, procedural: bool, pending=(), simulated: int = 0) -> int:
+    """Serve the survey until Ctrl-C. ``pending`` are ``(slug, label, link)`` of experiments
+    whose clips the workers are still making: each opens (with its ``simulated`` participants)
+    once they are done."""
     # Ctrl-C (SIGINT) and SIGTERM both stop the server and the worker.
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
@@ -411,8 +446,17 @@ def serve(link: str, procedural: bool) -> int:
         say(f"participant link: http://{ADDRESS}{link}")
         say(f"researcher admin: http://{ADDRESS}/admin/ (password in {_shown(PASSWORD_FILE)})")
         say("Ctrl-C stops the server and the workers")
+        pending, started = list(pending), time.monotonic()
         while server.poll() is None:
             restart_dead_workers(workers)
+            for item in list(pending):
+                slug, label, path = item
+                if finish_design(slug, simulated):
+                    pending.remove(item)
+                    made_s = time.monotonic() - started
+                    say(
+                        f"{label}: its clips are made ({made_s:.0f} s), open: http://{ADDRESS}{path}"
+                    )
             time.sleep(WATCH_S)
         return server.returncode
     except KeyboardInterrupt:
@@ -463,16 +507,23 @@ def main(argv=None) -> int:
         ) from None
     ensure_django()
     link = ensure_experiment(study)
-    slugs = [STUDY_SLUG]
+    ensure_simulated(STUDY_SLUG, simulated)
+    slugs, pending = [STUDY_SLUG], []
     for design, label in DESIGNS:
-        say(f"{label}: http://{ADDRESS}{ensure_design(study, design)}")
-        slugs.append(f"{STUDY_SLUG}-{design}")
-    for slug in slugs:
-        ensure_simulated(slug, simulated)
-        if simulated:
+        path, making = ensure_design(study, design)
+        slug = f"{STUDY_SLUG}-{design}"
+        slugs.append(slug)
+        if making:
+            pending.append((slug, label, path))
+            say(f"{label}: http://{ADDRESS}{path} (opens once its clips are made)")
+        else:
+            ensure_simulated(slug, simulated)
+            say(f"{label}: http://{ADDRESS}{path}")
+    if simulated:
+        for slug in slugs:
             say(f"report: http://{ADDRESS}/staff/experiments/{slug}/report/?simulated=1")
     say(f"ready in {time.monotonic() - started:.0f} s")
-    return serve(link, procedural)
+    return serve(link, procedural, pending, simulated)
 
 
 if __name__ == "__main__":

@@ -268,7 +268,7 @@ def finish_participants(
     ids = ids or (lambda i: {"prolific_pid": f"PID{i}", "study_id": "STUDY", "session_id": f"S{i}"})
     people = []
     for i in range(n):
-        person = Participant.enrol(experiment, ids(i), "pytest")
+        person = Participant.enrol(experiment, ids(i), "pytest", seed=int(rng.integers(2**62)))
         person.instructions_read_at = timezone.now()
         person.save()
         for position in range(1, (pages or person.page_count) + 1):

@@ -556,6 +556,17 @@ def test_welch_with_one_group_all_alike_is_exact_and_silent():
     assert pair.welch_p == pytest.approx(expected.pvalue, abs=1e-9)
 
 
+@pytest.fixture(scope="module")
+def no_gc_collect():
+    """multipletests runs gc.collect() on every call: over a test process's objects that is
+    half a second a call, so the comparison below would take minutes. It changes no value."""
+    import gc
+
+    collect, gc.collect = gc.collect, lambda *args: 0
+    yield
+    gc.collect = collect
+
+
 @settings(max_examples=300, deadline=None)
 @given(
     st.lists(
@@ -564,7 +575,7 @@ def test_welch_with_one_group_all_alike_is_exact_and_silent():
         max_size=12,
     )
 )
-def test_holm_is_statsmodels_holm_over_the_finite_pvalues(pvalues):
+def test_holm_is_statsmodels_holm_over_the_finite_pvalues(no_gc_collect, pvalues):
     from evaluation.analysis.statistics import holm
 
     adjusted = holm(pvalues)

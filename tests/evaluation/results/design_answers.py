@@ -44,7 +44,8 @@ def answer(experiment, n: int, seed: int = 0, simulated: bool = False, pages=Non
     people = []
     for i in range(n):
         ids = {"prolific_pid": f"PID{seed}-{i}", "study_id": "STUDY", "session_id": f"S{i}"}
-        person = Participant.enrol(experiment, ids, "pytest")
+        # Seeded, so that the pages drawn (and so the fits) are the same in every run.
+        person = Participant.enrol(experiment, ids, "pytest", seed=int(rng.integers(2**62)))
         person.simulated = simulated
         for position, clip_ids in enumerate(person.page_clips[:pages], start=1):
             clips = [Stimulus.objects.select_related("condition").get(pk=pk) for pk in clip_ids]
