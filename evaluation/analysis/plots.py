@@ -153,7 +153,7 @@ def win_matrix_plot(
     axes.set_yticks(range(len(labels)), labels)
     axes.set_xlabel("against (column)")
     axes.set_ylabel("preferred (row)")
-    axes.set_title("Win rate: share of answers with a preference in which the row was preferred")
+    axes.set_title("Win rate: share of preferences for the row")
     figure.colorbar(image, ax=axes, fraction=0.046, pad=0.04)
     return _svg(figure, caption)
 

@@ -101,7 +101,7 @@ class Command(BaseCommand):
                         raise CommandError(f"{experiment.slug}: {error}") from None
             self.stdout.write(
                 f"Added {options['n']} SIMULATED participants to {experiment.slug!r} "
-                f"({experiment.get_design_display()}: {truth.describe()})."
+                f"({experiment.design}: {truth.describe()})."
             )
             return
         with transaction.atomic():
