@@ -23,14 +23,12 @@ from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
 from evaluation.analysis import appropriateness, plots
-from evaluation.analysis.pairwise_report import pair_caption, report_note
+from evaluation.analysis.pairwise_report import pair_report_head
 from evaluation.analysis.population import Population
 from evaluation.analysis.report import (
-    MIN_PARTICIPANTS,
     Figure,
     inline_svg,
     json_ready,
-    simulated_notice,
 )
 
 
@@ -63,25 +61,9 @@ def build_appropriateness_report(
     (names, in the experiment's order); ``population`` and ``left_out`` as for
     :func:`evaluation.analysis.report.build_report`."""
     conditions = list(conditions)
-    people = {row["participant"] for row in rows}
-    simulated = {row["participant"] for row in rows if row.get("simulated")}
-    caption = pair_caption(rows, len(conditions), report_note(rows, population))
-    base = {
-        "n_participants": len(people),
-        "n_simulated": len(simulated),
-        "n_answers": len(rows),
-        "conditions": conditions,
-        "caption": caption,
-        "population": population.describe() if population is not None else "",
-        "left_out": left_out,
-    }
-    notices = [simulated_notice(len(simulated), len(people))] if simulated else []
-    if len(people) < MIN_PARTICIPANTS:
-        notices.append(
-            f"The statistics need at least {MIN_PARTICIPANTS} participants with answers; this "
-            f"experiment has {len(people)} ({len(rows)} answers). Nothing is computed until "
-            "more have taken part."
-        )
+    base, notices, enough = pair_report_head(rows, conditions, population, left_out)
+    caption = base["caption"]
+    if not enough:
         return AppropriatenessReport(**base, notices=notices)
     per_condition = appropriateness.by_condition(rows, conditions)
     drawn = _figures(rows, per_condition, caption) if figures else []

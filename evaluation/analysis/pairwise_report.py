@@ -93,6 +93,34 @@ def pair_caption(rows: Sequence[Mapping], n_conditions: int, note: str = "") -> 
     return f"{text}; {note}" if note else text
 
 
+def pair_report_head(
+    rows: Sequence[Mapping], conditions: list, population: Population | None, left_out: str
+) -> tuple[dict, list[str], bool]:
+    """What both pair designs' reports start with: the fields every one has (counts, caption,
+    population), its first notices (simulated participants; too few to compute), and whether
+    there are enough participants for the statistics."""
+    people = {row["participant"] for row in rows}
+    simulated = {row["participant"] for row in rows if row.get("simulated")}
+    base = {
+        "n_participants": len(people),
+        "n_simulated": len(simulated),
+        "n_answers": len(rows),
+        "conditions": conditions,
+        "caption": pair_caption(rows, len(conditions), report_note(rows, population)),
+        "population": population.describe() if population is not None else "",
+        "left_out": left_out,
+    }
+    notices = [simulated_notice(len(simulated), len(people))] if simulated else []
+    enough = len(people) >= MIN_PARTICIPANTS
+    if not enough:
+        notices.append(
+            f"The statistics need at least {MIN_PARTICIPANTS} participants with answers; this "
+            f"experiment has {len(people)} ({len(rows)} answers). Nothing is computed until "
+            "more have taken part."
+        )
+    return base, notices, enough
+
+
 def report_note(rows: Sequence[Mapping], population: Population | None) -> str:
     """The population and simulated-participant note of a pair design's captions."""
     people = {row["participant"] for row in rows}
@@ -114,25 +142,9 @@ def build_pairwise_report(
     experiment's order); ``population`` and ``left_out`` as for
     :func:`evaluation.analysis.report.build_report`."""
     conditions = list(conditions)
-    people = {row["participant"] for row in rows}
-    simulated = {row["participant"] for row in rows if row.get("simulated")}
-    caption = pair_caption(rows, len(conditions), report_note(rows, population))
-    base = {
-        "n_participants": len(people),
-        "n_simulated": len(simulated),
-        "n_answers": len(rows),
-        "conditions": conditions,
-        "caption": caption,
-        "population": population.describe() if population is not None else "",
-        "left_out": left_out,
-    }
-    notices = [simulated_notice(len(simulated), len(people))] if simulated else []
-    if len(people) < MIN_PARTICIPANTS:
-        notices.append(
-            f"The statistics need at least {MIN_PARTICIPANTS} participants with answers; this "
-            f"experiment has {len(people)} ({len(rows)} answers). Nothing is computed until "
-            "more have taken part."
-        )
+    base, notices, enough = pair_report_head(rows, conditions, population, left_out)
+    caption = base["caption"]
+    if not enough:
         return PairwiseReport(**base, notices=notices)
     preferences = pairwise.preferences(rows, conditions)
     share, counts = win_matrix(preferences, conditions)
