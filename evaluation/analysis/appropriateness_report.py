@@ -27,6 +27,7 @@ from evaluation.analysis.pairwise_report import pair_report_head
 from evaluation.analysis.population import Population
 from evaluation.analysis.report import (
     Figure,
+    head_lines,
     inline_svg,
     json_ready,
 )
@@ -104,11 +105,7 @@ def to_dict(results: AppropriatenessReport) -> dict:
 
 def format_text(results: AppropriatenessReport) -> str:
     """The report as plain text for a terminal (``manage.py report``)."""
-    lines = [f"NOTICE: {notice}" for notice in results.notices]
-    if results.population:
-        lines.append(f"Participants: {results.population}")
-    if results.left_out:
-        lines.append(f"  left out: {results.left_out}")
+    lines = head_lines(results)
     lines.append(
         "Design: speech appropriateness, matched against mismatched "
         "(+2 matched much better .. -2 mismatched much better)"

@@ -28,6 +28,7 @@ from evaluation.analysis.report import (
     MIN_PARTICIPANTS,
     Figure,
     data_note,
+    head_lines,
     inline_svg,
     json_ready,
     simulated_notice,
@@ -235,11 +236,7 @@ def to_dict(results: PairwiseReport) -> dict:
 
 def format_text(results: PairwiseReport) -> str:
     """The report as plain text for a terminal (``manage.py report``)."""
-    lines = [f"NOTICE: {notice}" for notice in results.notices]
-    if results.population:
-        lines.append(f"Participants: {results.population}")
-    if results.left_out:
-        lines.append(f"  left out: {results.left_out}")
+    lines = head_lines(results)
     lines.append("Design: pairwise preference (+2 left much better .. -2 right much better)")
     lines.append("Screening: none applies to this design")
     if not results.preferences:

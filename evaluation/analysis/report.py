@@ -350,13 +350,19 @@ def json_ready(value):
     return value
 
 
-def format_text(results: ResultsReport) -> str:
-    """The report as plain text for a terminal (``manage.py report``)."""
+def head_lines(results) -> list[str]:
+    """The first lines of any design's text report: its notices, and whom it covers."""
     lines = [f"NOTICE: {notice}" for notice in results.notices]
     if results.population:
         lines.append(f"Participants: {results.population}")
     if results.left_out:
         lines.append(f"  left out: {results.left_out}")
+    return lines
+
+
+def format_text(results: ResultsReport) -> str:
+    """The report as plain text for a terminal (``manage.py report``)."""
+    lines = head_lines(results)
     if results.design == "acr":
         lines.append(f"Design: {ACR_SCALE}; the mean is the mean opinion score (MOS)")
     lines.append(f"Screening: {'; '.join(results.rules) or 'no rules switched on'}")

@@ -288,13 +288,7 @@ class Experiment(models.Model):
                 letter = ordering.letters(n_clips)[order.index(stimuli.index(rating.stimulus_id))]
             rows.append(
                 {
-                    "experiment": self.slug,
-                    "participant": participant.code,
-                    "simulated": participant.simulated,
-                    "completed": participant.completed_at is not None,
-                    "prolific_pid": participant.prolific_pid,
-                    "study_id": participant.study_id,
-                    "session_id": participant.session_id,
+                    **self._who(participant),
                     "phrase": response.phrase.key,
                     "condition": condition.name,
                     "role": condition.role,
@@ -308,6 +302,18 @@ class Experiment(models.Model):
                 }
             )
         return rows
+
+    def _who(self, participant) -> dict:
+        """The columns that say whose row it is, first in every exported row."""
+        return {
+            "experiment": self.slug,
+            "participant": participant.code,
+            "simulated": participant.simulated,
+            "completed": participant.completed_at is not None,
+            "prolific_pid": participant.prolific_pid,
+            "study_id": participant.study_id,
+            "session_id": participant.session_id,
+        }
 
     def pair_rows(self, population: Population = EVERYONE) -> list[dict]:
         """Every answer to a page of two clips (pairwise preference, speech appropriateness) of
@@ -333,13 +339,7 @@ class Experiment(models.Model):
             response, participant = answer.response, answer.response.participant
             left, right = answer.left.condition, answer.right.condition
             row = {
-                "experiment": self.slug,
-                "participant": participant.code,
-                "simulated": participant.simulated,
-                "completed": participant.completed_at is not None,
-                "prolific_pid": participant.prolific_pid,
-                "study_id": participant.study_id,
-                "session_id": participant.session_id,
+                **self._who(participant),
                 "phrase": response.phrase.key,
                 "position": response.position,
                 "left": left.name,
