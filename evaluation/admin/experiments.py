@@ -77,6 +77,19 @@ class ConditionInline(admin.TabularInline):
     model = Condition
     extra = 0
 
+    def formfield_for_foreignkey(self, db_field, request, **kwargs):
+        if db_field.name == "matched":
+            # A twin's condition is one of this experiment's compared conditions: never another
+            # researcher's, whose names this list would show.
+            object_id = request.resolver_match.kwargs.get("object_id")
+            conditions = Condition.objects.filter(matched__isnull=True)
+            kwargs["queryset"] = (
+                conditions.filter(experiment_id=unquote(object_id))
+                if object_id
+                else Condition.objects.none()
+            )
+        return super().formfield_for_foreignkey(db_field, request, **kwargs)
+
 
 class AttentionCheckInline(admin.TabularInline):
     """Added by ``manage.py add_attention_checks``; shown here, not edited."""

@@ -132,3 +132,21 @@ def test_the_sites_machinery_is_for_superusers_only_in_the_admin(client, django_
     boss = django_user_model.objects.create_superuser("boss", password="pw")
     client.force_login(boss)
     assert "Access attempts" in client.get("/admin/").content.decode()
+
+
+def test_a_twins_condition_is_chosen_among_the_experiments_own(
+    client, theirs, other_researcher, clips
+):
+    from tests.evaluation.factories import build_experiment
+
+    mine = build_experiment(clips, phrase_count=1, slug="mine", design="appropriateness")
+    mine.owner = other_researcher
+    mine.save()
+    client.force_login(other_researcher)
+    form = client.get(f"/admin/evaluation/experiment/{mine.pk}/change/").context[
+        "inline_admin_formsets"
+    ]
+    (conditions,) = [f for f in form if f.formset.model.__name__ == "Condition"]
+    choices = conditions.formset.forms[0].fields["matched"].queryset
+    assert set(choices) == set(mine.conditions.all())
+    assert not set(choices) & set(theirs.conditions.all())
