@@ -65,8 +65,10 @@ def render_attention_clip(
     stem: str = "attention",
     formats=FORMATS,
     settings: RenderSettings | None = None,
+    design: str = "mushra",
 ) -> RenderedClip:
-    """Render an attention check asking for ``instructed_score`` (0 to 100) to ``out_dir``.
+    """Render an attention check asking for ``instructed_score`` (0 to 100) to ``out_dir``, in
+    the words of ``design``'s pages (:func:`renderer.instructions.instruction`).
 
     The files are those of :func:`render_clip` with a rest-pose poster (the same picture as every
     stimulus's). Raises ValueError for a score outside 0..100 or a duration under one frame.
@@ -76,7 +78,7 @@ def render_attention_clip(
     if duration_s * fps < 1:
         raise ValueError(f"duration_s must last at least one frame, got {duration_s}")
     settings = settings or RenderSettings()
-    draw, _ = text_overlay(instruction(instructed_score), settings.size_px)
+    draw, _ = text_overlay(instruction(instructed_score, design), settings.size_px)
     return render_clip(
         nodding_motion(duration_s, fps),
         out_dir,

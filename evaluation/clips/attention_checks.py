@@ -20,8 +20,10 @@ def add_check(
     Raises ValueError for a score outside 0..100, a missing mp4 or a file ffmpeg cannot read or
     that cannot be padded; then nothing is stored.
     """
-    if not 0 <= instructed_score <= 100:
-        raise ValueError(f"the instructed score must be in 0..100, got {instructed_score}")
+    from renderer.instructions import score_problem  # no OpenGL: the words only
+
+    if problem := score_problem(instructed_score, experiment.design):
+        raise ValueError(problem)
     if "mp4" not in files:
         raise ValueError("an attention check needs an mp4 file")
     return store.store_attention_check(experiment, instructed_score, files)

@@ -172,6 +172,18 @@ class Experiment(models.Model):
             return phrases * self.shown_conditions().count()
         return phrases
 
+    def check_score(self, answer: int) -> int:
+        """An answer to an attention check on the checks' 0-100 scale
+        (:mod:`renderer.instructions`), so that one tolerance judges every design (exactly
+        while it is under 25): MUSHRA's slider value as it is; a single-stimulus category c
+        (1..5) as 25 (c - 1); a pair page's answer a read from the check's side (+2 it much
+        better .. -2 the other much better) as 25 (a + 2)."""
+        if self.design == self.Design.ACR:
+            return 25 * (answer - 1)
+        if self.shows_pairs:
+            return 25 * (answer + 2)
+        return answer
+
     def shown_conditions(self):
         """The conditions compared with each other: all but the hidden mismatched twins of the
         appropriateness design (:attr:`Condition.matched`)."""

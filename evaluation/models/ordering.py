@@ -124,3 +124,37 @@ def design_pages(
         random.Random(f"{seed}:acr").shuffle(pages)
         return pages
     raise ValueError(f"no pages to draw for design {design!r}")
+
+
+def check_pages(
+    design: str, seed: int, phrases: list[int], pages: list[list], check_ids: Sequence[int]
+) -> tuple[list[int], list[list], dict[str, int]]:
+    """``phrases`` and ``pages`` (stimulus pks per page, from :func:`design_pages`) with a page
+    of its own for each attention check (as many as there are pages at most), put at positions
+    drawn from ``seed``; and ``{str(position): check id}`` of those pages.
+
+    A check page belongs to a page drawn among the others (its phrase, so the check's clip is
+    that phrase's padded copy): on a pair page, the check's clip ``{"check": id}`` and one of that
+    page's clips, sides drawn; on a single-stimulus page, the check's clip alone."""
+    rng = random.Random(f"{seed}:checks")
+    chosen = rng.sample(sorted(check_ids), min(len(check_ids), len(pages)))
+    hosts = rng.sample(range(len(pages)), len(chosen))
+    phrases, pages = list(phrases), [list(page) for page in pages]
+    inserted = []
+    for check, host in zip(chosen, hosts, strict=True):
+        clips = [{"check": check}]
+        if design != "acr":
+            clips.append(rng.choice(pages[host]))
+            rng.shuffle(clips)
+        inserted.append((phrases[host], clips))
+    for phrase, clips in inserted:
+        position = rng.randrange(len(pages) + 1)
+        phrases.insert(position, phrase)
+        pages.insert(position, clips)
+    attention = {
+        str(i): page[j]["check"]
+        for i, page in enumerate(pages, start=1)
+        for j in range(len(page))
+        if isinstance(page[j], dict)
+    }
+    return phrases, pages, attention

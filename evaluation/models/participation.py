@@ -101,21 +101,22 @@ class Participant(models.Model):
         seed = ordering.new_seed() if seed is None else seed
         phrase_ids = list(experiment.phrases.values_list("pk", flat=True))
         order = ordering.phrase_order(seed, phrase_ids, experiment.phrases_per_participant_now())
+        check_ids = list(experiment.attention_checks.values_list("pk", flat=True))
         page_clips = []
+        attention = ordering.attention_pages(seed, len(order), check_ids)
         if experiment.design != Experiment.Design.MUSHRA:
             order, page_clips = _design_pages(experiment, order, seed)
-        # Attention checks are MUSHRA's sliders ("set this slider to 20"): the other designs'
-        # pages ask no score of a clip, so they show none (docs/designs.md).
-        check_ids = list(experiment.attention_checks.values_list("pk", flat=True))
-        if experiment.design != Experiment.Design.MUSHRA:
-            check_ids = []
+            # A check is a page of its own here: these pages ask no score of a clip.
+            order, page_clips, attention = ordering.check_pages(
+                experiment.design, seed, order, page_clips, check_ids
+            )
         return cls.objects.create(
             experiment=experiment,
             consented_at=fields.pop("consented_at", timezone.now()),
             phrase_order=order,
             page_clips=page_clips,
             order_seed=seed,
-            attention_pages=ordering.attention_pages(seed, len(order), check_ids),
+            attention_pages=attention,
             user_agent=user_agent[:500],
             browser_key=browser_key,
             **external_ids,
@@ -145,9 +146,15 @@ class Participant(models.Model):
         page of the other designs shows the clips drawn for it, in their drawn order (left, right):
         A is the left clip, B the right one."""
         if self.page_clips:
-            ids = self.page_clips[position - 1]
+            entries, phrase_id = self.page_clips[position - 1], self.phrase_order[position - 1]
+            ids = [pk for pk in entries if not isinstance(pk, dict)]
             found = {s.pk: s for s in Stimulus.objects.filter(pk__in=ids).select_related("phrase")}
-            shown = [found[pk] for pk in ids if pk in found]
+            shown = []
+            for entry in entries:  # a stimulus's pk, or {"check": id} on a check's page
+                if isinstance(entry, dict):
+                    shown += self._attention_clip(entry["check"], phrase_id)
+                elif entry in found:
+                    shown.append(found[entry])
             return list(zip(ordering.letters(len(shown)), shown, strict=True))
         clips = _PAGE_STIMULI.run(self.phrase_order[position - 1])
         if not clips:  # a phrase without stimuli, or one deleted: as phrase_at answers
@@ -184,7 +191,7 @@ class Participant(models.Model):
         stimuli = [(x, clip, seen) for (x, clip), seen in seen_clips if isinstance(clip, Stimulus)]
         response = Response.objects.create(
             participant=self,
-            phrase=stimuli[0][1].phrase,
+            phrase_id=self.phrase_order[position - 1],  # a check's page shows no stimulus
             position=position,
             time_on_page_s=round(page.seconds_shown, 3),
         )
@@ -202,7 +209,7 @@ class Participant(models.Model):
             AttentionAnswer(
                 response=response,
                 attention_check_id=clip.record_key[1],
-                score=scores[letter],
+                score=self.experiment.check_score(scores[letter]),
                 play_count=seen.play_count,
                 seconds_played=seen.seconds_played,
             )
@@ -213,15 +220,33 @@ class Participant(models.Model):
 
     def store_pair(self, position: int, clips: list, page: viewing.Page, answer: int) -> None:
         """Store page ``position``'s ``answer`` about its two ``clips`` (left, right), with what
-        the server recorded of each (as :meth:`store_page`). Call inside a transaction."""
+        the server recorded of each (as :meth:`store_page`): a :class:`PairAnswer`, or on an
+        attention check's page the check's :class:`AttentionAnswer`. Call inside a
+        transaction."""
         (_, left), (_, right) = clips
         seen_left, seen_right = page.clips
         response = Response.objects.create(
             participant=self,
-            phrase=left.phrase,
+            phrase_id=self.phrase_order[position - 1],
             position=position,
             time_on_page_s=round(page.seconds_shown, 3),
         )
+        check = next(
+            ((c, seen, side) for c, seen, side in ((left, seen_left, 1), (right, seen_right, -1))
+             if not isinstance(c, Stimulus)),
+            None,
+        )  # fmt: skip
+        if check is not None:  # a check's page: its answer is the check's, read from its side
+            clip, seen, side = check
+            AttentionAnswer.objects.create(
+                response=response,
+                attention_check_id=clip.record_key[1],
+                score=self.experiment.check_score(side * answer),
+                play_count=seen.play_count,
+                seconds_played=seen.seconds_played,
+            )
+            self.record_page()
+            return
         PairAnswer.objects.create(
             response=response,
             left=left,

@@ -173,21 +173,24 @@ def report(
     covers (the report says who): :class:`ResultsReport` for MUSHRA and single-stimulus
     ratings, :class:`PairwiseReport`, :class:`AppropriatenessReport`."""
     design, who = experiment.design, left_out(experiment, population)
-    if design == Experiment.Design.PAIRWISE:
-        from evaluation.analysis.pairwise_report import build_pairwise_report
-
-        rows, names = experiment.pair_rows(population), compared_conditions(experiment)
-        return build_pairwise_report(rows, names, figures, population, who)
-    if design == Experiment.Design.APPROPRIATENESS:
-        from evaluation.analysis.appropriateness_report import build_appropriateness_report
-
-        rows, names = experiment.pair_rows(population), compared_conditions(experiment)
-        return build_appropriateness_report(rows, names, figures, population, who)
-    if design == Experiment.Design.ACR:
-        from evaluation.analysis.opinion_report import build_opinion_report
-
-        rows, names = experiment.rating_rows(population), compared_conditions(experiment)
-        return build_opinion_report(rows, names, figures, population, who)
+    if design != Experiment.Design.MUSHRA:
+        names = compared_conditions(experiment)
+        if design == Experiment.Design.ACR:
+            rows = experiment.rating_rows(population)
+        else:
+            rows = experiment.pair_rows(population)
+        rows, notes = _attention(experiment, population, rows)
+        if design == Experiment.Design.PAIRWISE:
+            from evaluation.analysis.pairwise_report import build_pairwise_report as build
+        elif design == Experiment.Design.APPROPRIATENESS:
+            from evaluation.analysis.appropriateness_report import (
+                build_appropriateness_report as build,
+            )
+        else:
+            from evaluation.analysis.opinion_report import build_opinion_report as build
+        results = build(rows, names, figures, population, who)
+        results.notices.extend(notes)
+        return results
     from evaluation.analysis import report as results
 
     return results.build_report(
@@ -199,6 +202,30 @@ def report(
         left_out=who,
         conditions=compared_conditions(experiment),
     )
+
+
+def _attention(experiment: Experiment, population: Population, rows: list) -> tuple[list, list]:
+    """A design other than MUSHRA: ``rows`` less the participants who failed an attention check
+    when the experiment excludes them, and what its checks found, in words. Each answer is on
+    the checks' 0-100 scale (:meth:`Experiment.check_score`), judged with the experiment's
+    tolerance as MUSHRA's are."""
+    from evaluation.analysis.report import attention_outcome
+
+    answers = experiment.attention_rows(population)
+    if not answers:
+        return rows, []
+    outcome = attention_outcome(answers, experiment.attention_tolerance)
+    failed = sorted(outcome.failed)
+    notes = [
+        f"Attention checks: {len(answers)} answered by {len(outcome.summary)} participants; "
+        f"{len(failed)} failed ({', '.join(failed) or 'none'})."
+    ]
+    if experiment.screen_attention and failed:
+        rows = [row for row in rows if row["participant"] not in outcome.failed]
+        notes.append(f"The {len(failed)} who failed are left out of every figure here.")
+    elif failed:
+        notes.append("They are kept: the experiment does not exclude attention failures.")
+    return rows, notes
 
 
 def report_dict(results) -> dict:

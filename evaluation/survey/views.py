@@ -234,9 +234,10 @@ def _captions(clip) -> HttpResponse:
         check = clip.attention_check if isinstance(clip, AttentionClip) else None
     if not experiment.captions:
         return HttpResponse("No such media.", status=404, content_type="text/plain")
+    design = experiment.design
 
     def told(c) -> str:
-        return captions.webvtt([(0.0, c.duration_s, instruction(c.instructed_score))])
+        return captions.webvtt([(0.0, c.duration_s, instruction(c.instructed_score, design))])
 
     tracks = [told(c) for c in experiment.attention_checks.all()]
     if phrase is not None:

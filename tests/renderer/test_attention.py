@@ -66,3 +66,33 @@ def test_the_poster_is_every_stimuluss_rest_pose_poster_without_text(clip):
 def test_it_rejects_scores_outside_0_100(tmp_path, score):
     with pytest.raises(ValueError, match="instructed_score"):
         render_attention_clip(score, tmp_path)
+
+
+@pytest.mark.parametrize(
+    "design, score, words",
+    [
+        ("mushra", 20, "Set this slider to 20"),
+        ("pairwise", 100, "Choose this clip: much better"),
+        ("appropriateness", 100, "Choose this clip: much better"),
+        ("acr", 25, "Answer: Poor"),
+        ("acr", 100, "Answer: Excellent"),
+    ],
+)
+def test_a_check_says_what_its_designs_page_asks(design, score, words):
+    from renderer.instructions import instruction, score_problem
+
+    assert instruction(score, design) == words and score_problem(score, design) is None
+
+
+@pytest.mark.parametrize(
+    "design, score, problem",
+    [
+        ("pairwise", 20, "its score is 100, got 20"),
+        ("acr", 30, "0 Bad, 25 Poor, 50 Fair, 75 Good, 100 Excellent; got 30"),
+        ("mushra", 101, "must be in 0..100, got 101"),
+    ],
+)
+def test_a_score_a_design_cannot_ask_for_is_named(design, score, problem):
+    from renderer.instructions import score_problem
+
+    assert problem in score_problem(score, design)

@@ -4,6 +4,10 @@ Adds one attention check per score: a clip that shows "Set this slider to <score
 with the project's renderer (``--render``) or read from ``DIR/attention-<score>.mp4`` (with
 ``.webm`` and ``.png`` next to it when present). Each participant enrolled afterwards meets
 every check once, each on its own page drawn from their order seed.
+
+In the other designs a check is a page of its own: on a pair page one side says "Choose this
+clip: much better" (``--scores 100``); a single-stimulus check says "Answer: Poor" (``--scores
+25``: 0 Bad, 25 Poor, 50 Fair, 75 Good, 100 Excellent). docs/designs.md says how each is judged.
 """
 
 import tempfile
@@ -13,6 +17,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from evaluation.clips.attention_checks import add_check
 from evaluation.models import Experiment
+from renderer.instructions import score_problem
 
 
 class Command(BaseCommand):
@@ -41,9 +46,9 @@ class Command(BaseCommand):
         experiment = Experiment.objects.filter(slug=slug).first()
         if experiment is None:
             raise CommandError(f"no experiment with the slug {slug!r}")
-        if bad := [s for s in scores if not 0 <= s <= 100]:
-            raise CommandError(f"scores must be in 0..100, got {bad}")
-        if experiment.slider_start in scores:
+        if problems := [p for p in (score_problem(s, experiment.design) for s in scores) if p]:
+            raise CommandError("; ".join(problems))
+        if experiment.design == Experiment.Design.MUSHRA and experiment.slider_start in scores:
             raise CommandError(
                 f"{experiment.slider_start} is where the sliders start: a participant who keeps "
                 "the starting value would pass without reading the check"
@@ -51,7 +56,7 @@ class Command(BaseCommand):
         with tempfile.TemporaryDirectory() as work:
             for score in scores:
                 if render:
-                    files = self.render(score, Path(work), duration_s, size_px)
+                    files = self.render(score, Path(work), duration_s, size_px, experiment.design)
                 else:
                     files = self.found(score, folder)
                 try:
@@ -63,14 +68,19 @@ class Command(BaseCommand):
                     f"({check.frame_count} frames, {check.duration_s:.2f} s)."
                 )
 
-    def render(self, score, work: Path, duration_s: float, size_px: int) -> dict[str, Path]:
+    def render(self, score, work: Path, duration_s: float, size_px: int, design: str) -> dict:
         from renderer.attention import render_attention_clip  # OpenGL: only when rendering
         from renderer.render import RenderSettings
 
         try:
             settings = RenderSettings(size_px=size_px)
             clip = render_attention_clip(
-                score, work, duration_s=duration_s, stem=f"attention-{score}", settings=settings
+                score,
+                work,
+                duration_s=duration_s,
+                stem=f"attention-{score}",
+                settings=settings,
+                design=design,
             )
         except (ValueError, RuntimeError) as error:
             raise CommandError(f"rendering the check for {score} failed: {error}") from None

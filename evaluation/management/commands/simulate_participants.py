@@ -19,6 +19,7 @@ from django.utils import timezone
 from evaluation.analysis import simulation
 from evaluation.analysis.simulation import condition_means, simulate_pages
 from evaluation.models import (
+    AttentionAnswer,
     ClipEvent,
     Condition,
     Experiment,
@@ -28,6 +29,7 @@ from evaluation.models import (
     Rating,
     Response,
     SliderValue,
+    Stimulus,
     ordering,
 )
 
@@ -172,11 +174,19 @@ def add_designed_participant(experiment: Experiment, truth: _Truth, rng, start) 
         moment, played = _played(view, clips, moment)
         moment += timedelta(seconds=float(rng.uniform(2, 8)))
         response = Response.objects.create(
-            participant=participant, phrase=clips[0][1].phrase, position=position,
-            submitted_at=moment,
+            participant=participant, phrase_id=participant.phrase_order[position - 1],
+            position=position, submitted_at=moment,
             time_on_page_s=round((moment - view.first_shown_at).total_seconds(), 3),
         )  # fmt: skip
-        if experiment.shows_pairs:
+        checks = [(c, seconds) for (_, c), seconds in zip(clips, played, strict=True)
+                  if not isinstance(c, Stimulus)]  # fmt: skip
+        if checks:  # an attention check's page: a simulated participant does as it says
+            ((check, seconds),) = checks
+            AttentionAnswer.objects.create(
+                response=response, attention_check_id=check.record_key[1],
+                score=check.instructed_score, play_count=1, seconds_played=seconds,
+            )  # fmt: skip
+        elif experiment.shows_pairs:
             (_, left), (_, right) = clips
             PairAnswer.objects.create(
                 response=response, left=left, right=right, answer=truth.answer(rng, clips),
@@ -203,17 +213,18 @@ def _played(view: PageView, clips: list, moment) -> tuple:
     numbered 1, 2, 4, 5, ...: a slider report may take every third number); returns the moment
     after and each clip's seconds played."""
     played = []
-    for k, (_, stimulus) in enumerate(clips):
+    for k, (_, clip) in enumerate(clips):  # a stimulus or an attention check's clip
         moment += timedelta(seconds=0.5)
         ClipEvent.objects.create(
-            page_view=view, stimulus=stimulus, play=1, kind="start", at=moment,
-            seq=3 * k + 1, client_ms=moment.timestamp() * 1000,
+            page_view=view, play=1, kind="start", at=moment, seq=3 * k + 1,
+            client_ms=moment.timestamp() * 1000, **clip.event_fields(),
         )  # fmt: skip
-        seconds = stimulus.duration_s + PLAY_SLACK_S
+        seconds = clip.duration_s + PLAY_SLACK_S
         moment += timedelta(seconds=seconds)
         ClipEvent.objects.create(
-            page_view=view, stimulus=stimulus, play=1, kind="end", at=moment,
-            seq=3 * k + 2, client_ms=moment.timestamp() * 1000, covered_s=stimulus.duration_s,
+            page_view=view, play=1, kind="end", at=moment, seq=3 * k + 2,
+            client_ms=moment.timestamp() * 1000, covered_s=clip.duration_s,
+            **clip.event_fields(),
         )  # fmt: skip
         played.append(seconds)
     return moment, played

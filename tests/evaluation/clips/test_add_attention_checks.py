@@ -64,3 +64,25 @@ def test_a_missing_file_or_bad_score_or_slug_is_refused(experiment, tmp_path):
 def test_the_sliders_starting_value_is_refused(experiment):
     with pytest.raises(CommandError, match="where the sliders start"):
         run(experiment.slug, "--scores", str(experiment.slider_start), "--render")
+
+
+def test_a_score_the_experiments_design_cannot_ask_for_is_refused(experiment, clips, tmp_path):
+    experiment.design = "pairwise"
+    experiment.save()
+    with pytest.raises(CommandError, match="a pair page's check asks for its own clip"):
+        run(experiment.slug, "--scores", "30", "--render")
+    shutil.copy(clips["mp4"], tmp_path / "attention-100.mp4")
+    run(experiment.slug, "--scores", "100", "--from", str(tmp_path))  # MUSHRA's 50 rule: not here
+    assert AttentionCheck.objects.get().instructed_score == 100
+
+
+@pytest.mark.slow  # a render
+def test_a_single_stimulus_check_is_rendered_with_its_category(experiment):
+    experiment.design = "acr"
+    experiment.save()
+    run(experiment.slug, "--scores", "25", "--render", "--duration-s", "0.2", "--size-px", "32")
+    person = Participant.enrol(experiment, {}, "pytest")
+    assert person.page_count == 3 * 4 + 1
+    (position,) = person.attention_pages
+    ((_, clip),) = person.clips_at(int(position))
+    assert clip.instructed_score == 25

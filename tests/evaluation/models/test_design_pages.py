@@ -66,3 +66,30 @@ def test_a_design_without_pages_to_draw_is_refused():
         ordering.design_pages("mushra", 1, PHRASES, CONDITIONS, {})
     with pytest.raises(ValueError, match="mismatched twin"):
         ordering.design_pages("appropriateness", 1, PHRASES, CONDITIONS, {})
+
+
+@pytest.mark.parametrize("seed", range(10))
+@pytest.mark.parametrize("design", ["pairwise", "acr"])
+def test_each_check_gets_a_page_of_its_own_among_the_others(seed, design):
+    phrases = PHRASES[:4]
+    pages = [[p * 10, p * 10 + 1] if design == "pairwise" else [p * 10] for p in phrases]
+    out_phrases, out_pages, attention = ordering.check_pages(design, seed, phrases, pages, [7, 8])
+    assert len(out_pages) == len(out_phrases) == 6
+    assert sorted(attention.values()) == [7, 8]
+    assert [p for i, p in enumerate(out_pages, 1) if str(i) not in attention] == pages
+    for position, check in attention.items():
+        page, phrase = out_pages[int(position) - 1], out_phrases[int(position) - 1]
+        assert {"check": check} in page
+        others = [c for c in page if c != {"check": check}]
+        if design == "pairwise":  # one clip of the phrase whose page it borrows
+            assert len(others) == 1 and others[0] // 10 == phrase
+        else:
+            assert others == []
+    assert (out_phrases, out_pages) == ordering.check_pages(design, seed, phrases, pages, [7, 8])[
+        :2
+    ]
+
+
+def test_more_checks_than_pages_puts_one_on_each_page_at_most():
+    _, pages, attention = ordering.check_pages("acr", 3, [1, 2], [[10], [20]], [5, 6, 7])
+    assert len(attention) == 2 and len(pages) == 4

@@ -74,3 +74,17 @@ def test_a_design_missing_its_clips_is_a_clear_error_and_adds_no_one(clips):
     with pytest.raises(CommandError, match="needs a condition with a mismatched twin"):
         simulate(experiment, n=3)
     assert Participant.objects.count() == 0
+
+
+@pytest.mark.parametrize("design, score", [("pairwise", 100), ("acr", 25)])
+def test_simulated_participants_do_as_a_check_says(clips, design, score):
+    from evaluation.models import AttentionAnswer
+    from tests.evaluation.factories import add_attention_check
+
+    experiment = build_experiment(clips, phrase_count=2, design=design)
+    add_attention_check(experiment, clips, score)
+    simulate(experiment, n=3)
+    assert list(AttentionAnswer.objects.values_list("score", flat=True)) == [score] * 3
+    assert all(every_page_counts(p) for p in Participant.objects.all())
+    results = downloads.report(experiment, figures=False, population=EVERYONE)
+    assert any("0 failed (none)" in notice for notice in results.notices)

@@ -7,8 +7,22 @@ import pytest
 
 from django.utils import timezone
 
-from evaluation.models import Experiment, PairAnswer, Participant, Rating, Response
-from tests.evaluation.factories import add_mismatched_twins, build_experiment, watch_and_rate
+from evaluation.models import (
+    AttentionAnswer,
+    AttentionCheck,
+    Experiment,
+    PairAnswer,
+    Participant,
+    Rating,
+    Response,
+)
+from renderer.instructions import PAIR_CHECK_SCORE
+from tests.evaluation.factories import (
+    add_attention_check,
+    add_mismatched_twins,
+    build_experiment,
+    watch_and_rate,
+)
 
 
 def enrolled(experiment) -> Participant:
@@ -193,3 +207,79 @@ def test_a_design_missing_a_clip_cannot_enrol_and_says_so(client, clips, db):
     assert response.status_code == 503
     assert "needs a condition with a mismatched twin" in response.content.decode()
     assert Participant.objects.count() == 0
+
+
+# Attention checks in the designs beyond MUSHRA: a page of their own, judged on the checks'
+# 0-100 scale (Experiment.check_score).
+
+
+def check_page(person) -> int:
+    (position,) = [int(p) for p in person.attention_pages]
+    return position
+
+
+def test_a_pair_designs_check_is_a_page_of_its_own_with_a_clip_of_its_phrase(clips, db):
+    experiment = build_experiment(clips, phrase_count=4, design=Experiment.Design.PAIRWISE)
+    check = add_attention_check(experiment, clips, PAIR_CHECK_SCORE)
+    person = enrolled(experiment)
+    assert person.page_count == 5
+    position = check_page(person)
+    shown = [clip for _, clip in person.clips_at(position)]
+    assert len(shown) == 2 and sum(isinstance(c, AttentionCheck) for c in shown) == 1
+    (stimulus,) = [c for c in shown if not isinstance(c, AttentionCheck)]
+    assert stimulus.phrase_id == person.phrase_order[position - 1]
+    assert shown[0] == check or shown[1] == check
+    others = [p for p in range(1, 6) if p != position]
+    assert sorted(person.phrase_order[p - 1] for p in others) == sorted(
+        experiment.phrases.values_list("pk", flat=True)
+    )
+
+
+@pytest.mark.parametrize("toward_check, score", [(2, 100), (1, 75), (-2, 0)])
+def test_a_pair_checks_answer_is_read_from_its_side(client, clips, db, toward_check, score):
+    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.PAIRWISE)
+    add_attention_check(experiment, clips, PAIR_CHECK_SCORE)
+    person = enrolled(experiment)
+    position = check_page(person)
+    person.pages_done = position - 1
+    person.save()
+    watch_and_rate(person, position)
+    check_left = isinstance(person.clips_at(position)[0][1], AttentionCheck)
+    answer = toward_check if check_left else -toward_check
+    assert submit(client, person, position, {"answer": str(answer)}).status_code == 302
+    stored = AttentionAnswer.objects.get()
+    assert stored.score == score and stored.play_count == 1
+    assert PairAnswer.objects.count() == 0
+    (row,) = experiment.attention_rows()
+    assert (row["instructed"], row["score"]) == (100, score)
+
+
+def test_a_single_stimulus_check_stores_its_category_on_the_checks_scale(client, clips, db):
+    experiment = build_experiment(clips, phrase_count=1, design=Experiment.Design.ACR)
+    add_attention_check(experiment, clips, 25)  # "Answer: Poor"
+    person = enrolled(experiment)
+    assert person.page_count == 5
+    position = check_page(person)
+    ((letter, clip),) = person.clips_at(position)
+    assert isinstance(clip, AttentionCheck) and letter == "A"
+    person.pages_done = position - 1
+    person.save()
+    data = watch_and_rate(person, position, scores=[2])  # Poor
+    assert submit(client, person, position, data).status_code == 302
+    assert AttentionAnswer.objects.get().score == 25 and Rating.objects.count() == 0
+
+
+def test_the_report_of_a_pair_design_says_what_its_checks_found(client, clips, db):
+    from evaluation.analysis.population import Population
+    from evaluation.results import downloads
+
+    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.PAIRWISE)
+    add_attention_check(experiment, clips, PAIR_CHECK_SCORE)
+    person = enrolled(experiment)
+    position = check_page(person)
+    person.pages_done = position - 1
+    person.save()
+    watch_and_rate(person, position)
+    submit(client, person, position, {"answer": "0"})  # no preference: not what it asked
+    results = downloads.report(experiment, figures=False, population=Population(in_progress=True))
+    assert any(f"1 failed ({person.code})" in notice for notice in results.notices)
