@@ -549,9 +549,11 @@ def _design_pages(experiment: Experiment, phrases: list[int], seed: int) -> tupl
     try:
         return [p for p, _ in pages], [[stimuli[(p, c)] for c in cs] for p, cs in pages]
     except KeyError as missing:
+        phrase_id, condition_id = missing.args[0]
+        key = Phrase.objects.get(pk=phrase_id).key
+        name = experiment.conditions.get(pk=condition_id).name
         raise ValueError(
-            f"phrase {missing.args[0][0]} has no clip of condition "
-            f"{missing.args[0][1]}: the experiment is not ready"
+            f"phrase {key!r} has no clip of condition {name!r}: the experiment is not ready"
         ) from None
 
 
