@@ -9,8 +9,8 @@ import numpy as np
 
 from django.utils import timezone
 
-from evaluation.models import Condition, PairAnswer, Participant, Rating, Response, Stimulus
-from tests.evaluation.factories import build_experiment
+from evaluation.models import PairAnswer, Participant, Rating, Response, Stimulus
+from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
 # Bradley-Terry strengths of the study's conditions, and each one's chance of the matched clip
 # being preferred over its mismatched twin.
@@ -24,16 +24,7 @@ def design_experiment(clips, design: str, phrase_count: int = 6, **fields):
     appropriateness also gets each condition's mismatched twin with a clip per phrase."""
     experiment = build_experiment(clips, phrase_count=phrase_count, design=design, **fields)
     if design == "appropriateness":
-        for condition in list(experiment.conditions.all()):
-            twin = Condition.objects.create(
-                experiment=experiment, name=f"{condition.name}_mismatched",
-                role=condition.role, matched=condition,
-            )  # fmt: skip
-            for stimulus in Stimulus.objects.filter(condition=condition):
-                Stimulus.objects.create(
-                    phrase=stimulus.phrase, condition=twin, mp4=stimulus.mp4.name,
-                    duration_s=stimulus.duration_s, frame_count=stimulus.frame_count,
-                )  # fmt: skip
+        add_mismatched_twins(experiment, clips)
     return experiment
 
 
