@@ -12,6 +12,7 @@ BENCHMARKS = (
     "bench.bench_play_timing",
     "bench.bench_align",
     "bench.bench_holm",
+    "bench.bench_pairwise",
 )
 
 for name in BENCHMARKS:

@@ -30,6 +30,7 @@ from itertools import combinations
 
 import numpy as np
 
+from evaluation.analysis.pairwise import balanced_counts
 from evaluation.analysis.statistics import holm, mean_ci
 
 SCORES = {
@@ -178,12 +179,11 @@ def page_schedule(
     if n_pages < 1:
         raise ValueError(f"n_pages must be at least 1, got {n_pages}")
     rng = np.random.default_rng(seed)
-    rounds, extra = divmod(n_pages, len(conditions))
-    extras = set(rng.choice(len(conditions), size=extra, replace=False).tolist())
+    counts = balanced_counts(rng, len(conditions), n_pages)
     pages = []
     left_next = bool(rng.integers(0, 2))  # alternates across conditions too
     for k, condition in enumerate(conditions):
-        for _ in range(rounds + (k in extras)):
+        for _ in range(counts[k]):
             pages.append((condition, "left" if left_next else "right"))
             left_next = not left_next
     order = rng.permutation(len(pages))

@@ -185,8 +185,9 @@ def bootstrap_strengths(
     preferred some condition).
 
     Every resample is fitted at once (:func:`_fit_counts`, Newton's method on the win counts,
-    the same maximum as :func:`bradley_terry` finds): a loop of choix fits took 1.06 s per 1,000
-    resamples of 20 participants x 12 answers, 10.6 s for the default 10,000 on a report page."""
+    the same maximum as :func:`bradley_terry` finds): a loop of choix fits took 14 s for the
+    default 10,000 resamples of 20 participants x 12 answers on a report page, this 0.09 s
+    (``python -m bench.bench_pairwise`` measures both)."""
     index = {c: i for i, c in enumerate(conditions)}
     n = len(conditions)
     by_participant: dict[Hashable, np.ndarray] = {}
@@ -249,6 +250,15 @@ def _fit_counts(wins: np.ndarray, tol: float = 1e-11, max_iter: int = 200) -> np
     return strengths - strengths.mean(axis=1, keepdims=True)
 
 
+def balanced_counts(rng: np.random.Generator, n_items: int, n_pages: int) -> list[int]:
+    """How many of ``n_pages`` each of ``n_items`` gets: as equal as they can be (they differ by
+    at most one), which items get the extra page drawn from ``rng``, so that over participants
+    every item comes up alike. The draw of pairs and the draw of appropriateness pages share it."""
+    rounds, extra = divmod(n_pages, n_items)
+    extras = set(rng.choice(n_items, size=extra, replace=False).tolist())
+    return [rounds + (k in extras) for k in range(n_items)]
+
+
 def pair_schedule(
     conditions: Sequence[Hashable], n_pages: int, seed: int
 ) -> list[tuple[Hashable, Hashable]]:
@@ -263,11 +273,10 @@ def pair_schedule(
     if n_pages < 1:
         raise ValueError(f"n_pages must be at least 1, got {n_pages}")
     rng = np.random.default_rng(seed)
-    rounds, extra = divmod(n_pages, len(pairs))
-    extras = set(rng.choice(len(pairs), size=extra, replace=False).tolist())
+    counts = balanced_counts(rng, len(pairs), n_pages)
     pages = []
     for k, (a, b) in enumerate(pairs):
-        showings = rounds + (k in extras)
+        showings = counts[k]
         first_left = bool(rng.integers(0, 2))
         for j in range(showings):
             left_first = first_left if j % 2 == 0 else not first_left
