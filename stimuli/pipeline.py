@@ -10,8 +10,9 @@ paths and JSON values, so that any worker on any machine can make it:
   its checkpoint file; the random-word control draws its words from ``random_words_seed``) or a
   motion file (BVH, CSV or NPZ, read by :func:`synthesis.motion.files.load_motion`);
 - for a mismatched clip (speech appropriateness), the length of the other phrase whose words or
-  recording make the motion (``source_frames``): the motion is made for that phrase, then cut or
-  held to this phrase's length, however far apart the two are;
+  recording make the motion (``source_frames``): the motion is made for that phrase, then cut to
+  this phrase's length, never held (a head frozen at the end tells the clip apart), so a source
+  shorter than the phrase is refused;
 - the head: the built-in one, or a mesh file (glTF/GLB, OBJ or PLY) with the keyword arguments
   of :func:`renderer.mesh.load_head` that place it (pivot, up, facing, units).
 
@@ -163,12 +164,12 @@ def model_motion(spec: ClipSpec) -> "Motion":
         )
     except ValueError as error:
         raise ClipError(f"{spec.model} ({path.name}): {error}") from None
-    return to_phrase(fit_frames(motion, spec.motion_frames, source=spec.model), spec)
+    return to_phrase(motion, spec, source=spec.model)
 
 
 def file_motion(spec: ClipSpec) -> "Motion":
-    """The motion file at 25 fps, cut or held to ``spec.motion_frames`` (ClipError if far off),
-    then to ``spec.n_frames`` (:func:`to_phrase`)."""
+    """The motion file at 25 fps, cut or held to ``spec.n_frames`` (ClipError if far off); a
+    mismatched clip's cut to it, never held (:func:`to_phrase`)."""
     from synthesis.motion.files import MotionFileError, load_motion
     from synthesis.motion.maths import resample
 
@@ -178,14 +179,30 @@ def file_motion(spec: ClipSpec) -> "Motion":
         motion = resample(motion, FPS) if motion.fps != FPS else motion
     except (MotionFileError, ValueError, OSError) as error:
         raise ClipError(f"{path.name}: {error}") from None
-    return to_phrase(fit_frames(motion, spec.motion_frames, source=path.name), spec)
+    return to_phrase(motion, spec, source=path.name)
 
 
-def to_phrase(motion: "Motion", spec: ClipSpec) -> "Motion":
-    """A mismatched clip's motion, made for its source phrase, cut or held to this phrase's
-    ``spec.n_frames`` with no limit (the two phrases' lengths are what they are); any other
-    motion as it is."""
-    return motion if spec.source_frames is None else hold_frames(motion, spec.n_frames)
+def to_phrase(motion: "Motion", spec: ClipSpec, *, source: str) -> "Motion":
+    """``motion`` at this phrase's ``spec.n_frames``: its own motion cut or held (within
+    MOTION_MISMATCH_S); a mismatched clip's motion, made for its source phrase (of
+    ``spec.source_frames``, checked the same way), cut and never held. ClipError when a
+    mismatched clip's motion is shorter than the phrase (its last frame would freeze)."""
+    if spec.source_frames is None:
+        return fit_frames(motion, spec.n_frames, source=source)
+    fit_frames(motion, spec.source_frames, source=source)  # another take is refused alike
+    return cut_frames(motion, spec.n_frames, source=source)
+
+
+def cut_frames(motion: "Motion", n_frames: int, *, source: str) -> "Motion":
+    """The first ``n_frames`` of ``motion``; ClipError when it has fewer (never held)."""
+    from synthesis.motion.maths import Motion
+
+    if motion.n_frames < n_frames:
+        raise ClipError(
+            f"{source}: a mismatched clip's motion has {motion.n_frames} frames and its phrase "
+            f"{n_frames}; it is only ever cut, never held (its source must be at least as long)"
+        )
+    return Motion(motion.data[:n_frames], motion.fps)
 
 
 def fit_frames(motion: "Motion", n_frames: int, *, source: str) -> "Motion":

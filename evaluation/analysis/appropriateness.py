@@ -5,8 +5,8 @@ the survey page and the clip tasks that make the mismatched clips are not built 
 
 **The question.** For one condition and phrase, two clips over the phrase's own audio: the
 condition's motion made for this phrase (*matched*) and its motion made for another phrase
-(*mismatched*), cut or held to this phrase's length. The participant says which fits the speech
-on five points, read from the matched clip's side: +2 matched much better ... -2 mismatched much
+(*mismatched*), cut to this phrase's length (never held). The participant says which fits the
+speech on five points, read from the matched clip's side: +2 matched much better ... -2 mismatched much
 better, 0 no difference (:func:`score_for`).
 
 **Per condition** (:func:`by_condition`): the mean appropriateness score (MAS) over its answers,
@@ -16,11 +16,12 @@ the conditions. **Between conditions** (:func:`compare_conditions`): each partic
 condition, compared pair by pair with a paired t-test over the participants who answered both
 (Holm over the pairs), as :mod:`evaluation.analysis.statistics` compares MUSHRA's conditions.
 
-**The draw of mismatches** (:func:`mismatch_partners`): which other phrase's motion each phrase
-is shown with. Phrases are sorted by length and cut into runs of two or three neighbours (the
-sizes drawn); within a run each phrase takes the next one's motion, the last the first's. So no
-phrase is mismatched with itself, every phrase's motion is used once, and the two lengths are
-neighbours in the sorted order.
+**The draw of mismatches** (:func:`mismatch_sources`): which other phrase's motion (or speech)
+each phrase is shown with: the next phrase in the order of lengths that is at least as long (at
+most as long, for mismatched speech), so a mismatched motion is only ever cut, never held; the
+last phrase of that order takes a source from outside the study's phrases. **The pages**
+(:func:`page_schedule` with :func:`motion_conflicts`): a phrase's mismatched motion is its
+source phrase's matched motion, so the two never get the same condition for one participant.
 """
 
 import math
@@ -145,46 +146,117 @@ def compare_conditions(
     return [ConditionPair(*row, paired_p_holm=h) for row, h in zip(rows, adjusted, strict=True)]
 
 
-def mismatch_partners(durations: Mapping[Hashable, float], seed: int) -> dict[Hashable, Hashable]:
-    """``{phrase: the phrase whose motion it is mismatched with}`` (see the module docstring)
-    for ``durations`` (``{phrase: seconds}``, at least two phrases)."""
-    if len(durations) < 2:
+def mismatch_sources(
+    frames: Mapping[Hashable, int], seed: int, *, longer: bool = True
+) -> dict[Hashable, Hashable | None]:
+    """``{phrase: the phrase its mismatched clips take their source from}`` for ``frames``
+    (``{phrase: its length in frames}``, at least two phrases); ``None`` for the one phrase
+    that needs a source from outside the study's phrases.
+
+    ``longer`` (mismatched motion): each phrase takes the next phrase at least as long as it
+    (the phrases sorted by length), so its mismatched motion is cut, never held; the longest
+    phrase gets ``None``. ``longer=False`` (mismatched speech): each takes the next phrase at
+    most as long, so the other speech ends within the clip, never cut; the shortest gets
+    ``None``. Phrases of equal length are ordered by a draw from ``seed``. Every source is used
+    once at most, and a source is the phrase nearest in length on its side.
+    """
+    if len(frames) < 2:
         raise ValueError("mismatches need at least two phrases")
     rng = np.random.default_rng(seed)
-    ordered = sorted(durations, key=lambda k: (durations[k], str(k)))
-    runs, start = [], 0
-    while start < len(ordered):
-        left = len(ordered) - start
-        size = left if left <= 3 else int(rng.choice([2, 3])) if left != 4 else 2
-        runs.append(ordered[start : start + size])
-        start += size
-    partners = {}
-    for run in runs:
-        if rng.random() < 0.5:
-            run = run[::-1]  # which way round the run turns is drawn too
-        for i, phrase in enumerate(run):
-            partners[phrase] = run[(i + 1) % len(run)]
-    return partners
+    keys = sorted(frames, key=str)
+    ties = dict(zip(keys, rng.permutation(len(keys)).tolist(), strict=True))
+    ordered = sorted(keys, key=lambda k: (frames[k], ties[k]), reverse=not longer)
+    return {p: (ordered[i + 1] if i + 1 < len(ordered) else None) for i, p in enumerate(ordered)}
+
+
+def motion_conflicts(
+    phrases: Sequence[Hashable], sources: Mapping[Hashable, Hashable | None]
+) -> list[tuple[int, int]]:
+    """The pairs of pages ``(i, j)``, ``i < j``, of ``phrases`` (a participant's, one page each)
+    that must not show the same condition, because they would show one motion twice.
+
+    A page of phrase P in condition c shows c's motion made for P (matched) and c's motion made
+    for P's mismatch source ``sources[P]`` (mismatched; ``None``: from outside the phrases,
+    never shown elsewhere). Two pages in one condition share a motion when those sets meet."""
+    shown = [{p, ("outside", p) if sources.get(p) is None else sources[p]} for p in phrases]
+    return [(i, j) for i, j in combinations(range(len(phrases)), 2) if shown[i] & shown[j]]
+
+
+REPAIR_STEPS = 200  # swaps tried per start of the conflict repair in page_schedule
+REPAIR_STARTS = 50  # starts before page_schedule gives up
 
 
 def page_schedule(
-    conditions: Sequence[Hashable], n_pages: int, seed: int
+    conditions: Sequence[Hashable],
+    n_pages: int,
+    seed: int,
+    conflicts: Sequence[tuple[int, int]] = (),
 ) -> list[tuple[Hashable, str]]:
-    """``n_pages`` ``(condition, matched side)`` pages for one participant: the conditions in
-    turn (each shown as often as ``n_pages`` allows, counts differing by at most one; which get
-    the extra page is drawn), the matched clip on the left and on the right as equally often as
-    possible within each condition and overall (which side first is drawn), in a random order."""
+    """``n_pages`` ``(condition, matched side)`` pages for one participant, page ``i`` for the
+    participant's ``i``-th phrase: the conditions in turn (each shown as often as ``n_pages``
+    allows, counts differing by at most one; which get the extra page is drawn), the matched clip
+    on the left and on the right as equally often as possible within each condition and overall
+    (which side first is drawn), the conditions placed on the pages at random.
+
+    No two pages of a pair in ``conflicts`` (:func:`motion_conflicts`) get the same condition,
+    so nobody sees one motion twice: the random placement is repaired by swapping two pages'
+    conditions (counts stay balanced) until no conflict is left. With two conditions or more
+    that is always possible for the conflicts of :func:`mismatch_sources` (they form paths);
+    ValueError when it is not (one condition and two conflicting pages).
+    """
     if not conditions:
         raise ValueError("speech appropriateness needs at least one condition")
     if n_pages < 1:
         raise ValueError(f"n_pages must be at least 1, got {n_pages}")
     rng = np.random.default_rng(seed)
     counts = balanced_counts(rng, len(conditions), n_pages)
-    pages = []
+    labels = [k for k, count in enumerate(counts) for _ in range(count)]
+    placed = _without_conflicts(rng, labels, conflicts)
+    sides = [""] * n_pages
     left_next = bool(rng.integers(0, 2))  # alternates across conditions too
-    for k, condition in enumerate(conditions):
-        for _ in range(counts[k]):
-            pages.append((condition, "left" if left_next else "right"))
+    for k in range(len(conditions)):
+        for i in rng.permutation([i for i in range(n_pages) if placed[i] == k]).tolist():
+            sides[i] = "left" if left_next else "right"
             left_next = not left_next
-    order = rng.permutation(len(pages))
-    return [pages[i] for i in order]
+    return [(conditions[placed[i]], sides[i]) for i in range(n_pages)]
+
+
+def _without_conflicts(rng, labels: list[int], conflicts) -> list[int]:
+    """``labels`` in a random order with no conflicting pair equal (min-conflicts swaps)."""
+    neighbours: dict[int, list[int]] = {}
+    for i, j in conflicts:
+        neighbours.setdefault(i, []).append(j)
+        neighbours.setdefault(j, []).append(i)
+
+    def clashes(placed, i, label):
+        return sum(placed[j] == label for j in neighbours.get(i, ()) if j != i)
+
+    for _ in range(REPAIR_STARTS):
+        placed = [labels[i] for i in rng.permutation(len(labels))]
+        for _ in range(REPAIR_STEPS):
+            bad = [i for i in neighbours if clashes(placed, i, placed[i])]
+            if not bad:
+                return placed
+            i = int(rng.choice(bad))
+            gains = {}
+            for j in range(len(placed)):
+                if placed[j] == placed[i]:
+                    continue
+                before = clashes(placed, i, placed[i]) + clashes(placed, j, placed[j])
+                placed[i], placed[j] = placed[j], placed[i]
+                gains[j] = before - clashes(placed, i, placed[i]) - clashes(placed, j, placed[j])
+                placed[i], placed[j] = placed[j], placed[i]
+            best = max(gains.values(), default=0)
+            if best <= 0 and rng.random() < 0.7:
+                continue  # stuck here: try another clashing page (or a random swap below)
+            choices = [j for j, g in gains.items() if g == best] if best > 0 else list(gains)
+            if choices:
+                j = int(rng.choice(choices))
+                placed[i], placed[j] = placed[j], placed[i]
+        if not [i for i in neighbours if clashes(placed, i, placed[i])]:
+            return placed
+    raise ValueError(
+        f"cannot place {len(set(labels))} condition(s) on {len(labels)} pages without showing "
+        "a motion twice (a phrase's mismatched motion is its source phrase's matched one); "
+        "speech appropriateness with mismatched motion needs at least two compared conditions"
+    )

@@ -88,17 +88,22 @@ def design_pages(
     phrases: Sequence[int],
     conditions: Sequence[int],
     twins: dict[int, int],
+    sources: dict[int, int | None] | None = None,
 ) -> list[tuple[int, list[int]]]:
     """The pages of a participant in a design other than MUSHRA: ``(phrase, condition ids in
     the order shown)`` per page, drawn from ``seed`` (docs/designs.md says how each is drawn).
 
     ``phrases`` are the participant's phrases in their drawn order, ``conditions`` the compared
-    ones, ``twins`` ``{condition: its mismatched twin}`` (speech appropriateness).
+    ones, ``twins`` ``{condition: its mismatched twin}`` (speech appropriateness), ``sources``
+    ``{phrase: its mismatch source}`` when the twins show another phrase's motion (None: from
+    outside the phrases), so that no participant sees one motion twice.
 
     - ``pairwise``: a page per phrase, two conditions left and right, by
       :func:`evaluation.analysis.pairwise.pair_schedule` (balanced pairs and sides);
     - ``appropriateness``: a page per phrase, one condition's matched clip and its mismatched
-      twin's, by :func:`evaluation.analysis.appropriateness.page_schedule`;
+      twin's, by :func:`evaluation.analysis.appropriateness.page_schedule`, never one
+      condition on a phrase and on its mismatch source (:func:`~evaluation.analysis.
+      appropriateness.motion_conflicts`);
     - ``acr``: a page per clip of the phrases (each compared condition on each phrase), in one
       random order.
     """
@@ -114,7 +119,8 @@ def design_pages(
         matched = sorted(c for c in conditions if c in twins)
         if not matched:
             raise ValueError("speech appropriateness needs a condition with a mismatched twin")
-        pages = appropriateness.page_schedule(matched, len(phrases), rng_seed)
+        conflicts = appropriateness.motion_conflicts(phrases, sources) if sources else []
+        pages = appropriateness.page_schedule(matched, len(phrases), rng_seed, conflicts)
         return [
             (phrase, [c, twins[c]] if side == "left" else [twins[c], c])
             for phrase, (c, side) in zip(phrases, pages, strict=False)

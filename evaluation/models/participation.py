@@ -545,7 +545,10 @@ def _design_pages(experiment: Experiment, phrases: list[int], seed: int) -> tupl
             "phrase_id", "condition_id", "pk"
         )
     }
-    pages = ordering.design_pages(experiment.design, seed, phrases, shown, twins)
+    # Twins of mismatched motion show a phrase's source's motion: the draw keeps them apart.
+    motion = experiment.conditions.filter(mismatch="motion").exists()  # Condition.Mismatch
+    sources = dict(experiment.phrases.values_list("pk", "mismatch_source_id")) if motion else {}
+    pages = ordering.design_pages(experiment.design, seed, phrases, shown, twins, sources)
     try:
         return [p for p, _ in pages], [[stimuli[(p, c)] for c in cs] for p, cs in pages]
     except KeyError as missing:

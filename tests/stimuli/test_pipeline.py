@@ -64,12 +64,16 @@ def test_a_motion_file_of_another_length_is_refused(spoken, tmp_path):
         pipeline.file_motion(spec)
 
 
-@pytest.mark.parametrize("source_frames", [10, 200])
-def test_another_phrases_motion_is_checked_against_it_then_cut_or_held_to_this_one(
-    spoken, tmp_path, source_frames
-):
-    """A mismatched clip: the recording of a phrase of ``source_frames`` frames, however far
-    from this phrase's length, made to fit this phrase."""
+def trailing_run(data: np.ndarray) -> int:
+    """How many frames at the end equal the last one (1 when the head never freezes)."""
+    same = np.all(data == data[-1], axis=1)[::-1]
+    return int(np.argmin(same)) if not same.all() else len(data)
+
+
+def test_another_phrases_motion_is_checked_against_it_then_cut_never_held(spoken, tmp_path):
+    """A mismatched clip: the recording of a longer phrase, cut to this phrase; the head never
+    freezes at the end (no run of equal last frames longer than the source has)."""
+    source_frames = spoken.n_frames + 30
     path = tmp_path / "other.npz"
     data = np.arange(source_frames * 6, dtype=np.float32).reshape(source_frames, 6)
     save_motion(path, Motion(data, 25))
@@ -79,15 +83,27 @@ def test_another_phrases_motion_is_checked_against_it_then_cut_or_held_to_this_o
     )  # fmt: skip
     motion = pipeline.file_motion(spec)
     assert motion.n_frames == spoken.n_frames
-    kept = min(source_frames, spoken.n_frames)
-    assert np.array_equal(motion.data[:kept], data[:kept])
-    assert np.all(motion.data[kept:] == data[-1])
+    assert np.array_equal(motion.data, data[: spoken.n_frames])
+    assert trailing_run(motion.data) == 1 == trailing_run(data)
     wrong = pipeline.ClipSpec(
         spoken.timings, spoken.audio, spoken.n_frames, motion_path=path,
         source_frames=source_frames + 40,
     )  # fmt: skip
     with pytest.raises(pipeline.ClipError, match="other.npz: the motion lasts"):
         pipeline.file_motion(wrong)
+
+
+@pytest.mark.parametrize("short_by", [1, 10])
+def test_a_shorter_source_is_refused_never_held(spoken, tmp_path, short_by):
+    source_frames = spoken.n_frames - short_by
+    path = tmp_path / "short.npz"
+    save_motion(path, Motion(np.ones((source_frames, 6), np.float32), 25))
+    spec = pipeline.ClipSpec(
+        spoken.timings, spoken.audio, spoken.n_frames, motion_path=path,
+        source_frames=source_frames,
+    )  # fmt: skip
+    with pytest.raises(pipeline.ClipError, match="short.npz: .* only ever cut, never held"):
+        pipeline.file_motion(spec)
 
 
 def test_a_broken_motion_file_is_named(spoken, tmp_path):

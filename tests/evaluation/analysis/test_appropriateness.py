@@ -92,21 +92,84 @@ def test_a_condition_without_answers_has_no_figures():
     assert pair.n_paired == 0 and math.isnan(pair.paired_p)
 
 
+@pytest.mark.parametrize("longer", [True, False])
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 9, 36])
-def test_no_phrase_is_mismatched_with_itself_and_lengths_stay_close(n):
+def test_every_source_is_on_the_right_side_in_length_and_used_once(n, longer):
     rng = np.random.default_rng(n)
-    durations = {f"p{i}": float(d) for i, d in enumerate(rng.uniform(5, 9, n))}
-    ordered = sorted(durations, key=durations.get)
+    frames = {f"p{i}": int(f) for i, f in enumerate(rng.integers(125, 226, n))}
     for seed in range(30):
-        partners = ap.mismatch_partners(durations, seed)
-        assert set(partners) == set(durations)
-        assert sorted(partners.values()) == sorted(durations)  # every motion used once
-        assert all(partners[p] != p for p in partners)
-        for phrase, other in partners.items():  # partners sit within a run of three neighbours
-            assert abs(ordered.index(phrase) - ordered.index(other)) <= 2
-    assert ap.mismatch_partners(durations, 1) == ap.mismatch_partners(durations, 1)
+        sources = ap.mismatch_sources(frames, seed, longer=longer)
+        assert set(sources) == set(frames)
+        outside = [p for p, s in sources.items() if s is None]
+        end = (max if longer else min)(frames.values())
+        assert len(outside) == 1 and frames[outside[0]] == end  # the end of the order only
+        inside = [s for s in sources.values() if s is not None]
+        assert len(inside) == len(set(inside)) == n - 1  # each source used once
+        for phrase, source in sources.items():
+            if source is not None:
+                assert source != phrase
+                if longer:  # cut, never held
+                    assert frames[source] >= frames[phrase]
+                else:  # the other speech ends within the clip
+                    assert frames[source] <= frames[phrase]
+                between = [f for f in frames.values() if f > min(frames[source], frames[phrase])
+                           and f < max(frames[source], frames[phrase])]  # fmt: skip
+                assert between == []  # the nearest in length on its side
+    assert ap.mismatch_sources(frames, 1) == ap.mismatch_sources(frames, 1)
 
 
 def test_one_phrase_cannot_be_mismatched():
     with pytest.raises(ValueError, match="at least two phrases"):
-        ap.mismatch_partners({"only": 6.0}, 0)
+        ap.mismatch_sources({"only": 150}, 0)
+
+
+def motions_seen(phrases, pages, sources):
+    """Every motion one participant sees: ``(condition, the phrase it was made for)``, twice a
+    page (matched and mismatched); an outside source is its own."""
+    seen = []
+    for phrase, (condition, _side) in zip(phrases, pages, strict=True):
+        source = sources[phrase]
+        seen += [
+            (condition, phrase),
+            (condition, ("outside", phrase) if source is None else source),
+        ]
+    return seen
+
+
+# Realistic phrase sets: the demo's (9 phrases, 4 conditions, everyone sees all), a smaller
+# study of 2 conditions, and a large one where each participant sees a random 12 of 30.
+STUDIES = [(9, 9, 4), (9, 9, 2), (6, 6, 3), (30, 12, 3), (30, 12, 2)]
+
+
+@pytest.mark.parametrize(("n_phrases", "per_participant", "n_conditions"), STUDIES)
+def test_over_2000_participants_nobody_sees_a_motion_twice(
+    n_phrases, per_participant, n_conditions
+):
+    rng = np.random.default_rng(n_phrases * 10 + n_conditions)
+    frames = {100 + i: int(f) for i, f in enumerate(rng.integers(125, 226, n_phrases))}
+    conditions = list(range(n_conditions))
+    sources = ap.mismatch_sources(frames, 2017)
+    repeated = repeated_before = 0
+    per_condition = np.zeros(n_conditions)
+    for seed in range(2000):
+        phrases = [int(p) for p in rng.permutation(list(frames))[:per_participant]]
+        conflicts = ap.motion_conflicts(phrases, sources)
+        pages = ap.page_schedule(conditions, per_participant, seed, conflicts)
+        seen = motions_seen(phrases, pages, sources)
+        repeated += len(seen) - len(set(seen))
+        before = motions_seen(phrases, ap.page_schedule(conditions, per_participant, seed), sources)
+        repeated_before += len(before) - len(set(before))
+        counts = np.bincount([c for c, _ in pages], minlength=n_conditions)
+        assert counts.max() - counts.min() <= 1
+        per_condition += counts
+        sides = [side for _, side in pages]
+        assert abs(sides.count("left") - sides.count("right")) <= 1
+    assert repeated == 0
+    assert repeated_before > 0  # the draw that ignores the sources does repeat motions
+    assert np.allclose(per_condition / 2000, per_participant / n_conditions, atol=0.05)
+
+
+def test_one_condition_cannot_keep_a_phrase_and_its_source_apart():
+    sources = ap.mismatch_sources({1: 130, 2: 140}, 0)
+    with pytest.raises(ValueError, match="without showing a motion twice"):
+        ap.page_schedule(["rnn"], 2, 0, ap.motion_conflicts([1, 2], sources))
