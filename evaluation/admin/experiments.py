@@ -152,7 +152,12 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     filter_horizontal = ["collaborators"]
     readonly_fields = ["code", "created_at", "ready", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
-    actions = ["open_experiments", "close_experiments", "add_mismatched_clips"]
+    actions = [
+        "open_experiments",
+        "close_experiments",
+        "add_mismatched_clips",
+        "add_mismatched_speech_clips",
+    ]
 
     def get_queryset(self, request):
         return Experiment.objects.visible_to(request.user).annotate(
@@ -296,13 +301,22 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     def close_experiments(self, request, queryset):
         queryset.update(status=Experiment.Status.CLOSED)
 
-    @admin.action(description="Add mismatched clips", permissions=["change"])
+    @admin.action(description="Add mismatched clips (mismatched motion)", permissions=["change"])
     def add_mismatched_clips(self, request, queryset):
         """Speech appropriateness: draw the mismatches and queue the mismatched clips
         (``manage.py add_mismatches``, with its default seed); say what was done or why not."""
+        self._add_mismatches(request, queryset, speech=False)
+
+    @admin.action(description="Add mismatched clips (mismatched speech)", permissions=["change"])
+    def add_mismatched_speech_clips(self, request, queryset):
+        """As :meth:`add_mismatched_clips`, each phrase's own motion over another's speech
+        (``manage.py add_mismatches --speech``)."""
+        self._add_mismatches(request, queryset, speech=True)
+
+    def _add_mismatches(self, request, queryset, *, speech: bool) -> None:
         for experiment in queryset:
             try:
-                added = mismatches.add_mismatches(experiment)
+                added = mismatches.add_mismatches(experiment, speech=speech)
             except mismatches.MismatchError as error:
                 self.message_user(request, f"{experiment.title}: {error}", messages.ERROR)
             else:

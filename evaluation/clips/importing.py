@@ -62,5 +62,6 @@ def _create(spec: ManifestSpec, *, open_now: bool, replace: bool) -> Experiment:
     }
     for twin, matched in spec.mismatched_of.items():
         created[twin].matched = created[matched]
-        created[twin].save(update_fields=["matched"])
+        created[twin].mismatch = Condition.Mismatch.MOTION  # a manifest's twins: clips as made
+        created[twin].save(update_fields=["matched", "mismatch"])
     return experiment

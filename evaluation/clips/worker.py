@@ -23,7 +23,7 @@ from evaluation.clips import heartbeat
 from evaluation.clips.intake import JobError, local_copy, phrase_frames, save_file
 from evaluation.clips.publishing import publish_phrase
 from evaluation.clips.rules import SUFFIXES
-from evaluation.models import ClipJob, ConditionMotion, ExperimentHead, Phrase, ordering
+from evaluation.models import ClipJob, ConditionMotion, ExperimentHead, ordering
 from stimuli import pipeline
 from stimuli.manifest import ManifestError
 from synthesis import paths
@@ -40,39 +40,54 @@ def head_of(experiment_id: int, folder: Path) -> dict:
     return {"head": local_copy(head.mesh.name, folder / "head"), "head_options": head.options()}
 
 
-def motion_phrase(job: ClipJob) -> Phrase:
-    """The phrase whose words (or recorded motion) make ``job``'s motion: the job's own, or for
-    a mismatched twin's clip (speech appropriateness, :mod:`evaluation.clips.mismatches`) the
-    phrase drawn as its ``mismatch_source``. JobError when a twin's phrase has none drawn."""
+def mismatch_of(job: ClipJob) -> tuple[list, int | None, str]:
+    """``(the word timings that make job's motion, the length in frames they are made at or
+    None for the phrase's own, the storage name of the clip's audio)``.
+
+    A clip of the phrase's own: its words and audio. A twin of mismatched motion (speech
+    appropriateness, :mod:`evaluation.clips.mismatches`): the words of the phrase's mismatch
+    source (a phrase, or the corpus utterance of ``Phrase.mismatch_outside``) at its length,
+    over this phrase's audio. A twin of mismatched speech: this phrase's words, over the
+    source's audio. JobError when a twin's phrase has no source drawn."""
+    phrase = job.phrase
     if job.condition.matched_id is None:
-        return job.phrase
-    source = job.phrase.mismatch_source
-    if source is None:
+        return phrase.timings, None, phrase.audio.name
+    source, outside = phrase.mismatch_source, phrase.mismatch_outside
+    if source is None and not outside:
         raise JobError(
-            f"phrase {job.phrase.key}: no other phrase is drawn to make its mismatched clips "
+            f"phrase {phrase.key}: no other phrase is drawn to make its mismatched clips "
             "(manage.py add_mismatches draws one)"
         )
-    return source
+    if job.condition.mismatch == job.condition.Mismatch.SPEECH:
+        if source is not None:
+            return phrase.timings, None, source.audio.name
+        if not outside.get("audio"):
+            raise JobError(f"phrase {phrase.key}: its outside mismatch source has no speech")
+        return phrase.timings, None, outside["audio"]
+    if source is not None:
+        return source.timings, phrase_frames(source), phrase.audio.name
+    return outside["timings"], outside["frames"], phrase.audio.name
 
 
 def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
     """The plain description of ``job``'s clip, its files copied into ``folder``.
 
-    A mismatched twin's clip is made for its phrase's mismatch source (its words or recorded
-    motion, at its length) and then cut or held to the job's phrase's length, over this
-    phrase's audio (``ClipSpec.source_frames``).
+    A twin of mismatched motion is made for its phrase's mismatch source (its words or recorded
+    motion, at its length, never shorter) and then cut to the job's phrase's length, over this
+    phrase's audio (``ClipSpec.source_frames``); one of mismatched speech is the phrase's own
+    motion over the source's audio (:func:`mismatch_of`).
     """
     phrase = job.phrase
     if not phrase.audio:
         raise JobError(f"phrase {phrase.key}: it has no audio")
-    words_of = motion_phrase(job)
-    audio = local_copy(phrase.audio.name, folder)
+    timings, source_frames, audio_name = mismatch_of(job)
+    audio = local_copy(audio_name, folder)
     common = dict(
-        timings=words_of.timings,
+        timings=timings,
         audio=audio,
         n_frames=job.frame_total,
         render=job.render,
-        source_frames=None if words_of.pk == phrase.pk else phrase_frames(words_of),
+        source_frames=source_frames,
         **head_of(job.experiment_id, folder),
     )
     if job.source == ClipJob.Source.MOTION:
@@ -80,8 +95,8 @@ def clip_spec(job: ClipJob, folder: Path) -> pipeline.ClipSpec:
     source = ConditionMotion.objects.filter(condition=job.condition).first()
     if source is None or source.is_recording:
         raise JobError(f"condition {job.condition.name}: no model makes its motion")
-    if not words_of.timings:
-        raise JobError(f"phrase {words_of.key}: it has no word timings for the model")
+    if not timings:
+        raise JobError(f"phrase {phrase.key}: no word timings for the model make its motion")
     checkpoint = paths.models_dir() / source.checkpoint if source.checkpoint else None
     return pipeline.ClipSpec(
         model=source.model_name,

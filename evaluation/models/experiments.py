@@ -203,6 +203,8 @@ class Experiment(models.Model):
     def media_names(self) -> list[str]:
         """Storage names of every file this experiment's phrases, stimuli and checks own."""
         names = [p.audio.name for p in self.phrases.all() if p.audio]
+        names += [p.mismatch_outside["audio"] for p in self.phrases.all()
+                  if p.mismatch_outside.get("audio")]  # fmt: skip
         for stimulus in Stimulus.objects.filter(phrase__experiment=self):
             names += [f.name for f in (stimulus.mp4, stimulus.webm, stimulus.poster) if f]
         for check in self.attention_checks.all():
@@ -394,6 +396,13 @@ class Condition(models.Model):
         SYSTEM = "system", "System under test"
         ANCHOR = "anchor", "Anchor"
 
+    class Mismatch(models.TextChoices):
+        """What a speech-appropriateness twin changes (docs/designs.md, mismatched clips)."""
+
+        NONE = "", "Not a mismatched twin"
+        MOTION = "motion", "Mismatched motion: another phrase's motion over this phrase's speech"
+        SPEECH = "speech", "Mismatched speech: this phrase's motion over another phrase's speech"
+
     experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="conditions")
     name = models.CharField(max_length=64)
     role = models.CharField(max_length=16, choices=Role.choices)
@@ -408,6 +417,8 @@ class Condition(models.Model):
         help_text="Only for speech appropriateness: the condition this one is the mismatched "
         "version of (its motion made for another phrase).",
     )
+    # A twin's kind: what its clips take from another phrase (its motion, or its speech).
+    mismatch = models.CharField(max_length=8, choices=Mismatch.choices, default="", blank=True)
 
     class Meta:
         ordering = ["experiment", "pk"]
@@ -418,6 +429,11 @@ class Condition(models.Model):
             ),
             models.CheckConstraint(
                 condition=Q(role__in=["reference", "system", "anchor"]), name="condition_role_valid"
+            ),
+            models.CheckConstraint(
+                condition=Q(matched__isnull=True, mismatch="")
+                | Q(matched__isnull=False, mismatch__in=["motion", "speech"]),
+                name="condition_twin_has_a_mismatch_kind",
             ),
         ]
 
@@ -443,6 +459,10 @@ class Phrase(models.Model):
     mismatch_source = models.ForeignKey(
         "self", on_delete=models.SET_NULL, null=True, blank=True, related_name="+"
     )
+    # The source from outside the experiment's phrases when no phrase is long (or short) enough:
+    # {"corpus": folder, "utterance": id, "timings": [[word, start_s, end_s], ...], "frames": n}
+    # (evaluation.clips.mismatches); {} when the source is a phrase or none is drawn.
+    mismatch_outside = models.JSONField(default=dict, blank=True)
 
     class Meta:
         ordering = ["experiment", "key"]

@@ -144,7 +144,7 @@ def add_mismatched_twins(experiment, clips) -> list[Condition]:
     for condition in list(experiment.shown_conditions()):
         twin = Condition.objects.create(
             experiment=experiment, name=f"{condition.name}_mismatched", role=condition.role,
-            matched=condition,
+            matched=condition, mismatch=Condition.Mismatch.MOTION,
         )  # fmt: skip
         twins.append(twin)
         for phrase in experiment.phrases.all():
