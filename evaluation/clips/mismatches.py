@@ -109,8 +109,8 @@ def add_mismatches(
     try:
         with transaction.atomic():
             experiment = Experiment.objects.select_for_update().get(pk=experiment.pk)
-            conditions = _compared(experiment, kind)
             _check_kind(experiment, kind, redraw)
+            conditions = _compared(experiment, kind)
             phrases = list(experiment.phrases.order_by("key"))
             drawn = _draw(phrases, seed, redraw, kind, conditions, corpus, saved)
             _check_sources(phrases, conditions, kind)
