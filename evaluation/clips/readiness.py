@@ -149,9 +149,14 @@ def facts_of(experiment) -> ExperimentFacts:
             experiment.conditions.filter(matched__isnull=False).values_list("name", "matched__name")
         )
         phrases = {key: {} for key in experiment.phrases.values_list("key", flat=True)}
-        undrawn = list(
-            experiment.phrases.filter(mismatch_source__isnull=True).values_list("key", flat=True)
-        )
+        # A phrase's source is another phrase or, for the longest, a corpus utterance.
+        undrawn = [
+            key
+            for key, outside in experiment.phrases.filter(mismatch_source__isnull=True).values_list(
+                "key", "mismatch_outside"
+            )
+            if not outside
+        ]
         stimuli = Stimulus.objects.filter(phrase__experiment=experiment).values_list(
             "phrase__key", "condition__name", "frame_count", "webm", "poster"
         )
