@@ -17,6 +17,7 @@ urlpatterns = [
         survey.clip_event,
         name="clip_event",
     ),
+    path("p/<str:code>/page/<int:position>/answer/", survey.page_answer, name="page_answer"),
     path("m/<str:token>.<str:kind>", survey.stimulus_media, name="media"),
     path("staff/experiments/<slug:slug>/report/", results.report, name="report"),
     path("staff/experiments/<slug:slug>/report.html", results.report_file, name="report_file"),

@@ -272,6 +272,7 @@ class PageView(models.Model):
 
     The evidence of viewing hangs off it: each play's start and end (:class:`ClipEvent`) and
     the last value set on each slider (:class:`SliderValue`), all stamped with the server's clock.
+    A page of two clips keeps here the last answer chosen, so that a reload shows it chosen.
     """
 
     participant = models.ForeignKey(
@@ -279,12 +280,23 @@ class PageView(models.Model):
     )
     position = models.PositiveSmallIntegerField()
     first_shown_at = models.DateTimeField(default=timezone.now)
+    # A page of two clips: the answer chosen last (+2 to -2, as PairAnswer.answer), null while
+    # none was; what the page shows on a reload, not what is stored at Submit (the form's is).
+    answer = models.SmallIntegerField(null=True, blank=True)
+    # The page's number for the report that set ``answer``: a higher one replaces it, a lower one
+    # (a late or retried report) does not.
+    answer_seq = models.PositiveIntegerField(default=0)
+    answer_set_at = models.DateTimeField(null=True, blank=True)
 
     class Meta:
         ordering = ["participant", "position"]
         constraints = [
             models.UniqueConstraint(
                 fields=["participant", "position"], name="page_view_once_per_position"
+            ),
+            models.CheckConstraint(
+                condition=Q(answer__isnull=True) | Q(answer__gte=-2, answer__lte=2),
+                name="page_view_answer_minus2_to_2",
             ),
         ]
 
@@ -348,7 +360,9 @@ class PageView(models.Model):
                     slider_seq=0 if slider is None else slider.seq,
                 )
             )
-        return viewing.Page(tuple(seen), self.seconds_since(timezone.now()))
+        return viewing.Page(
+            tuple(seen), self.seconds_since(timezone.now()), self.answer, self.answer_seq
+        )
 
     def seconds_since(self, moment) -> float:
         """Viewing-clock seconds from the first showing to ``moment``: real seconds, unless a
@@ -387,6 +401,15 @@ class PageView(models.Model):
         )
         SliderValue.objects.filter(page_view=self, seq__lt=seq, **names).update(
             value=value, seq=seq, set_at=now
+        )
+
+    def record_answer(self, answer: int, seq: int) -> None:
+        """The answer the participant chose on this page of two clips (+2 to -2), report ``seq``
+        of the page: as with :meth:`record_slider`, the highest sequence number counts, whatever
+        order the reports arrive in. One update that replaces only an older answer (or none)."""
+        now = timezone.now()
+        PageView.objects.filter(pk=self.pk, answer_seq__lt=seq).update(
+            answer=answer, answer_seq=seq, answer_set_at=now
         )
 
 

@@ -108,16 +108,20 @@ class Clip:
 
 @dataclass(frozen=True)
 class Page:
-    """The server's record of one page: its clips, and seconds since it was first shown."""
+    """The server's record of one page: its clips, and seconds since it was first shown; on a
+    page of two clips, the ``answer`` chosen last (None while none was) and ``answer_seq``, the
+    sequence number of the report that chose it. The answer plays no part in the viewing rule."""
 
     clips: tuple[Clip, ...]
     seconds_shown: float
+    answer: int | None = None
+    answer_seq: int = 0
 
     @property
     def last_seq(self) -> int:
         """The highest sequence number recorded: the page's script numbers on from it."""
         seqs = [e.seq for c in self.clips for e in (*c.starts.values(), *c.ends.values())]
-        return max([*seqs, *(c.slider_seq for c in self.clips)], default=0)
+        return max([*seqs, *(c.slider_seq for c in self.clips), self.answer_seq], default=0)
 
     def viewed(self) -> dict[str, bool]:
         """``{letter: watched}``: a clip counts once a whole play of it passes the server's bound.

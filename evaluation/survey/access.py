@@ -94,12 +94,19 @@ def participant_and_view(code: str, position: int) -> tuple[Participant, PageVie
     return view.participant, view
 
 
+def page_on_show(participant: Participant, view: PageView | None, position: int) -> PageView:
+    """``view`` (from :func:`participant_and_view`) if page ``position`` is the one on show
+    now (shown, not yet submitted), or 404: reports are taken only for that page."""
+    if participant.is_complete or position != participant.current_position() or view is None:
+        raise Http404("No such page on show.")
+    return view
+
+
 def clip_on_show(participant: Participant, view: PageView | None, position: int, letter: str):
     """The clip ``letter`` on ``participant``'s page ``position`` (``view``, from
     :func:`participant_and_view`), or 404: reports are taken only for the page on show now
-    (shown, not yet submitted), and only for its own clips."""
-    if participant.is_complete or position != participant.current_position() or view is None:
-        raise Http404("No such page on show.")
+    (:func:`page_on_show`), and only for its own clips."""
+    page_on_show(participant, view, position)
     stimulus = dict(participant.clips_at(position)).get(letter)
     if stimulus is None:
         raise Http404("No such clip.")

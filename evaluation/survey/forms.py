@@ -70,6 +70,17 @@ class PairAnswerForm(forms.Form):
         return [error for errors in self.errors.values() for error in errors]
 
 
+class PairAnswerReportForm(PairAnswerForm):
+    """What the page's script reports each time the participant chooses a pair page's answer:
+    ``answer`` as :class:`PairAnswerForm` takes it, and ``seq``, the page's number for the
+    report (one count with its clips' reports), so that the answer chosen last counts."""
+
+    seq = forms.IntegerField(min_value=1, max_value=MAX_SEQ)
+
+    def messages(self) -> list[str]:
+        return [f"{field}: {error}" for field, errors in self.errors.items() for error in errors]
+
+
 class ClipEventForm(forms.Form):
     """One report of the phrase page's script about one clip: a play's ``start`` (from the
     beginning) or ``end``, with the play's number, or the ``slider`` value the participant set.

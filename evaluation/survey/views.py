@@ -29,6 +29,7 @@ from evaluation.survey.access import (
     clip_on_show,
     experiment_for_code,
     external_id,
+    page_on_show,
     participant_and_view,
     participant_for_code,
     prolific_id_taken,
@@ -41,6 +42,7 @@ from evaluation.survey.forms import (
     ConsentForm,
     PageRatingForm,
     PairAnswerForm,
+    PairAnswerReportForm,
     duplicated_fields,
 )
 from evaluation.survey.questions import ACR_HIGHEST, ACR_LOWEST, question_for
@@ -172,6 +174,10 @@ def clip_event(request, code, position, letter):
     report = form.cleaned_data
     if report["event"] == "slider" and participant.experiment.shows_pairs:
         return errors.bad_request_page(request, "A page of two clips has no slider to report.")
+    lowest, highest = _scale(participant.experiment)
+    if report["event"] == "slider" and not lowest <= report["value"] <= highest:
+        message = f"value: a rating on this page is {lowest} to {highest}."
+        return errors.bad_request_page(request, message)
     if report["event"] == "slider":
         view.record_slider(stimulus, report["value"], report["seq"])
     else:
@@ -179,6 +185,28 @@ def clip_event(request, code, position, letter):
             stimulus, report["event"], report["play"], report["seq"], report["client_ms"],
             report["covered_s"] if report["event"] == "end" else None,
         )  # fmt: skip
+    return HttpResponse(status=204)
+
+
+@limited("participant")
+@require_POST
+def page_answer(request, code, position):
+    """What a pair page's script reports each time the participant chooses its one answer, with
+    the page's sequence number: the answer chosen last is the one a reload shows chosen. 204 once
+    recorded; a repeat or an older report changes nothing. Submit still sends the answer that
+    is stored; this one only keeps the page as the participant left it."""
+    participant, view = participant_and_view(code, position)
+    if not participant.experiment.admits(request.user):
+        return _not_open(request, participant.experiment)
+    view = page_on_show(participant, view, position)
+    if not participant.experiment.shows_pairs:
+        return errors.bad_request_page(request, "This page has no answer about a pair of clips.")
+    if refused := _duplicated_fields(request):
+        return refused
+    form = PairAnswerReportForm(request.POST)
+    if not form.is_valid():
+        return errors.bad_request_page(request, " ".join(form.messages()))
+    view.record_answer(form.cleaned_data["answer"], form.cleaned_data["seq"])
     return HttpResponse(status=204)
 
 
@@ -250,12 +278,19 @@ def _captions(clip) -> HttpResponse:
     return response
 
 
-def _rating_form(request, experiment, clips) -> PageRatingForm:
-    """A page's scores: 0-100 sliders, or a single-stimulus page's category (1-5)."""
-    letters = [letter for letter, _ in clips]
+def _scale(experiment) -> tuple[int, int]:
+    """The lowest and highest score of a clip on ``experiment``'s pages: a slider's 0-100, or a
+    single-stimulus page's category (1-5)."""
     if experiment.design == experiment.Design.ACR:
-        return PageRatingForm(request.POST, letters=letters, lowest=ACR_LOWEST, highest=ACR_HIGHEST)
-    return PageRatingForm(request.POST, letters=letters)
+        return ACR_LOWEST, ACR_HIGHEST
+    return 0, 100
+
+
+def _rating_form(request, experiment, clips) -> PageRatingForm:
+    """A page's scores, each on the design's scale (:func:`_scale`)."""
+    lowest, highest = _scale(experiment)
+    letters = [letter for letter, _ in clips]
+    return PageRatingForm(request.POST, letters=letters, lowest=lowest, highest=highest)
 
 
 def _submit_pair(request, participant, position, clips):
@@ -326,7 +361,8 @@ def _duplicated_fields(request):
 
 def _phrase_page(request, participant, position, problems=(), status=200, view=None):
     """Page ``position`` as the server last recorded it: clips played to their end are shown
-    played, with their sliders enabled, and every slider set shows its value. ``view`` is the
+    played, with their sliders enabled, every slider set shows its value, and a pair page's
+    answer is the one chosen last (or, after a refused Submit, the one it sent). ``view`` is the
     page's :class:`PageView` when the caller has it already."""
     clips = participant.clips_at(position)
     page = view.record(clips) if view else PageView.record_of(participant, position, clips)
@@ -350,9 +386,22 @@ def _phrase_page(request, participant, position, problems=(), status=200, view=N
         "mute_clips": settings.SURVEY_MUTE_CLIPS,
         "captions": participant.experiment.captions,
         "question": question_for(participant.experiment.design),
-        "chosen": request.POST.get("answer", "") if request.method == "POST" else "",
+        "chosen": _chosen(request, participant, page),
+        "answer_seq": page.answer_seq,
     }
     return render(request, "evaluation/phrase.html", context, status=status)
+
+
+def _chosen(request, participant, page) -> str:
+    """The pair page's answer to show chosen, as its radio's value: the one a refused Submit
+    sent, else the one the server recorded last; "" for none (and on other designs' pages)."""
+    question = question_for(participant.experiment.design)
+    if question is None:
+        return ""
+    sent = request.POST.get("answer", "") if request.method == "POST" else ""
+    if sent in {str(value) for value, _ in question.answers}:
+        return sent
+    return "" if page.answer is None else str(page.answer)
 
 
 def _done_context(participant):

@@ -10,8 +10,9 @@
 // rating once it is moved or its Keep button is pressed; Submit is enabled once every clip has
 // both. A single-stimulus page has five categories (radio buttons) where MUSHRA has a slider, and
 // reports the one chosen as a slider value. A page of two clips has no control per clip but one
-// question about the pair, enabled once both clips have played to their end. One live region
-// speaks each change.
+// question about the pair, enabled once both clips have played to their end; each answer chosen
+// is reported too (the fieldset's data-report-url), so that a reload shows it chosen. One live
+// region speaks each change.
 "use strict";
 
 (function () {
@@ -372,7 +373,24 @@
     };
   }
 
-  if (answer) answer.addEventListener("change", updateSubmit);
+  if (answer) setUpAnswer();
+
+  // A pair page's answer: reported at each choice, in the page's one sequence of reports; after
+  // a reload, an answer still waiting in the outbox and newer than the server's shows chosen.
+  function setUpAnswer() {
+    const url = answer.dataset.reportUrl;
+    const waiting = Array.from(outbox.values()).filter((entry) => entry.url === url).pop();
+    if (waiting && waiting.fields.seq > (parseInt(answer.dataset.answerSeq, 10) || 0)) {
+      answer.querySelectorAll("input").forEach((radio) => {
+        radio.checked = radio.value === String(waiting.fields.answer);
+      });
+    }
+    answer.addEventListener("change", (event) => {
+      report(url, { answer: event.target.value });
+      updateSubmit();
+    });
+  }
+
   const flushes = clips.map(setUp);
   updateSubmit();
   resendAll(); // what a reload found in the outbox

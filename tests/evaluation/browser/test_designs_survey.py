@@ -5,9 +5,17 @@ whose reports a script posted at once (evaluation/models/viewing.py)."""
 import pytest
 from playwright.sync_api import expect
 
-from evaluation.models import Experiment, PairAnswer, Participant, Rating, Response
+from evaluation.models import (
+    Experiment,
+    PageView,
+    PairAnswer,
+    Participant,
+    Rating,
+    Response,
+    SliderValue,
+)
 from tests.evaluation.browser.conftest import FIRST_PK
-from tests.evaluation.browser.survey_steps import clip_state, open_survey
+from tests.evaluation.browser.survey_steps import clip_state, open_survey, wait_for_empty_outbox
 from tests.evaluation.browser.test_accessibility import AXE, violations
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
@@ -88,6 +96,67 @@ def test_each_design_is_taken_to_its_end_page_with_the_mouse(page, live_server, 
     else:
         assert [r.score for r in Rating.objects.all()] == [4] * pages
         assert all(r.play_count == 1 for r in Rating.objects.all())
+
+
+# The answer chosen on each design's page, its label and the value the server stores.
+CHOSEN = {"pairwise": ("Clip B better", -1), "appropriateness": ("Clip B fits better", -1),
+          "acr": ("Poor", 2)}  # fmt: skip
+
+
+def recorded_answer(experiment) -> int | None:
+    """What the server recorded as the first page's answer: a pair page's answer, or the
+    single-stimulus clip's category (kept as its slider value)."""
+    if experiment.shows_pairs:
+        return PageView.objects.get(position=1).answer
+    kept = SliderValue.objects.first()
+    return None if kept is None else kept.value
+
+
+def test_each_designs_answer_survives_a_reload(page, live_server, designed):
+    """The server's record restores it: the tab's outbox is empty and its storage cleared before
+    the reload, so nothing but the page the server renders can show the answer chosen."""
+    label, value = CHOSEN[designed.design]
+    open_survey(page, live_server, designed)
+    consent_and_start(page)
+    for letter in ("A", "B") if designed.shows_pairs else ("A",):
+        watch(page, letter)
+    page.get_by_label(label).check()
+    wait_for_empty_outbox(page)
+    assert recorded_answer(designed) == value
+    page.evaluate("() => sessionStorage.clear()")
+    page.reload()
+    expect(page.get_by_label(label)).to_be_checked()
+    expect(page.locator("input[type=radio]:checked")).to_have_count(1)
+    submit = page.get_by_role("button", name="Submit")
+    expect(submit).to_be_enabled()
+    with page.expect_navigation():
+        submit.click()
+    expect(page.locator("#progress")).to_contain_text("Page 2 /")
+    stored = PairAnswer.objects.get().answer if designed.shows_pairs else Rating.objects.get().score
+    assert stored == value
+
+
+def test_a_pair_answer_lost_on_the_way_shows_after_a_reload_and_is_delivered(
+    page, live_server, transactional_db, clips
+):
+    """An answer the server has, then a newer one whose report is lost: the reloaded page shows
+    the newer one from its outbox, and the outbox's retry brings the server's record up to it."""
+    experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.PAIRWISE)
+    open_survey(page, live_server, experiment)
+    consent_and_start(page)
+    watch(page, "A")
+    watch(page, "B")
+    page.get_by_label("Clip A better").check()
+    wait_for_empty_outbox(page)
+    page.route("**/answer/", lambda route: route.abort("connectionreset"))
+    page.get_by_label("Clip B much better").check()
+    page.wait_for_timeout(300)
+    page.reload()
+    expect(page.get_by_label("Clip B much better")).to_be_checked()
+    assert PageView.objects.get(position=1).answer == 1  # the lost report has not arrived
+    page.unroute("**/answer/")
+    wait_for_empty_outbox(page)
+    assert PageView.objects.get(position=1).answer == -2
 
 
 # A script posts, for every clip of the page, a play's start and end with a consistent browser

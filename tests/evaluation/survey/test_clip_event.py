@@ -12,7 +12,7 @@ from django.test import Client
 from django.utils import timezone
 
 from evaluation.models import ClipEvent, Experiment, PageView, Participant, SliderValue
-from tests.evaluation.factories import honest_reports, post_report, watch_and_rate
+from tests.evaluation.factories import build_experiment, honest_reports, post_report, watch_and_rate
 
 START = {"event": "start", "play": 1, "seq": 1, "client_ms": 1.7e12}
 END = {"event": "end", "play": 1, "seq": 2, "client_ms": 1.7e12 + 1100, "covered_s": 1.0}
@@ -188,3 +188,31 @@ def test_the_wrong_method_is_405(client, shown):
 def test_a_position_no_page_can_have_is_404(client, shown, position):
     response = report(client, shown, "A", position=position, **START)
     assert response.status_code == 404
+
+
+@pytest.fixture
+def acr_shown(client, db, clips):
+    """A participant of a single-stimulus (ACR) experiment with page 1 on show."""
+    experiment = build_experiment(clips, phrase_count=1, design=Experiment.Design.ACR)
+    person = Participant.enrol(experiment, {}, "pytest")
+    Participant.objects.filter(pk=person.pk).update(instructions_read_at=timezone.now())
+    client.get(person.get_absolute_url())
+    return person
+
+
+def test_a_single_stimulus_category_reported_is_shown_chosen_on_a_reload(client, acr_shown):
+    assert report(client, acr_shown, "A", event="slider", value=2, seq=3).status_code == 204
+    assert report(client, acr_shown, "A", event="slider", value=4, seq=4).status_code == 204
+    page = client.get(acr_shown.get_absolute_url()).content.decode()
+    assert re.findall(r'name="score_A" value="(\d)" checked', page) == ["4"]
+    assert 'name="seq_A" value="4"' in page and "Rated" in page
+
+
+@pytest.mark.parametrize("value", [0, 6, 100])
+def test_a_single_stimulus_report_off_its_five_categories_is_400(client, acr_shown, value):
+    response = report(client, acr_shown, "A", event="slider", value=value, seq=1)
+    assert (
+        response.status_code == 400
+        and "a rating on this page is 1 to 5" in response.content.decode()
+    )
+    assert SliderValue.objects.count() == 0
