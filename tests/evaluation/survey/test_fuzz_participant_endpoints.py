@@ -34,7 +34,7 @@ numberish = st.one_of(
     hostile_text,
 )
 FIELD_NAMES = ["consent", "score_A", "score_B", "score_C", "score_D", "score_Z", "event", "play",
-               "value", "csrfmiddlewaretoken", "PROLIFIC_PID"]  # fmt: skip
+               "value", "answer", "seq", "csrfmiddlewaretoken", "PROLIFIC_PID"]  # fmt: skip
 field_name = mostly(st.sampled_from(FIELD_NAMES), hostile_text)
 field_value = st.one_of(numberish, st.sampled_from(["on", "start", "end", "slider", "true"]))
 # A list of pairs so that a field can come twice (or more).
@@ -91,7 +91,7 @@ def requests(draw, known):
     """``(method, path, kwargs)`` for the test client: one hostile request at one endpoint."""
     code = draw(mostly(st.sampled_from(known["codes"]), hostile_text.map(segment)))
     p_code = draw(mostly(st.just(known["participant"]), hostile_text.map(segment)))
-    endpoint = draw(st.sampled_from(["entry", "start", "page", "clip", "media"]))
+    endpoint = draw(st.sampled_from(["entry", "start", "page", "clip", "answer", "media"]))
     if endpoint == "media":
         token = draw(mostly(st.sampled_from(known["tokens"]), hostile_text.map(segment)))
         path = f"/m/{token}.{segment(draw(kinds))}"
@@ -105,6 +105,7 @@ def requests(draw, known):
         "start": f"/p/{p_code}/start/",
         "page": f"/p/{p_code}/page/{draw(positions)}/",
         "clip": f"/p/{p_code}/page/{draw(positions)}/clips/{segment(draw(letters))}/",
+        "answer": f"/p/{p_code}/page/{draw(positions)}/answer/",
     }[endpoint]
     query = draw(query_strings)
     if query:
