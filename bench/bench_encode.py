@@ -32,7 +32,10 @@ from bench.bench_render import FPS, SECONDS, test_motion  # noqa: E402
 from renderer.render import HeadRenderer, RenderSettings  # noqa: E402
 from renderer.video import REFERENCE_FORMAT, EncodeSettings, VideoWriter, ffmpeg_exe  # noqa: E402
 
-BASELINE = EncodeSettings(crf_h264=20, h264_preset="veryfast", crf_vp9=33, vp9_cpu_used=8)
+# Constant quality (CRF), which the candidates vary; stimuli use constant bitrate (encoding.md).
+BASELINE = EncodeSettings(
+    crf_h264=20, h264_cbr_bits_per_pixel=None, h264_preset="veryfast", crf_vp9=33, vp9_cpu_used=8
+)
 SSIM_SLACK = 0.0005
 SIZE_SLACK = 1.05
 

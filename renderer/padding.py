@@ -18,6 +18,13 @@ defines for unused space, which every reader skips:
   cases make it ancillary (decoders ignore it), private, valid (reserved bit clear) and safe to
   copy.
 
+The MP4 and WebM filler is random bytes, not zeros: a trailing run of zeros is stripped by
+anyone who looks at the file's end, which gave back the encoded size. Random filler is still
+found by walking the boxes or elements (the ``free`` box and the ``Void`` say their own size), so
+the padding hides only the size on the wire; what else a reader learns is measured in
+``docs/viewing.md`` ("What the blinding hides, and what it does not"). PNG padding stays zeros
+(its CRC is worked out as it is written; a rest poster is one picture for every clip anyway).
+
 Every rewrite goes to a temporary sibling that replaces the file only once it is complete.
 """
 
@@ -139,7 +146,9 @@ def _rewrite(path: Path, layout: _Layout, gap: int, size: int) -> None:
         with open(path, "rb") as source, os.fdopen(handle, "wb") as out:
             _copy(source, out, layout.insert_at)
             for piece in pieces:
-                if isinstance(piece, int):
+                if isinstance(piece, _Noise):
+                    _write_noise(out, piece.count)
+                elif isinstance(piece, int):
                     _write_zeros(out, piece)
                 else:
                     out.write(piece)
@@ -166,6 +175,19 @@ def _copy(source, out, count: int) -> None:
             raise ValueError("the file shrank while it was being padded")
         out.write(block)
         count -= len(block)
+
+
+@dataclass(frozen=True)
+class _Noise:
+    """``count`` random bytes of filler, in a list of padding pieces (an int is that many zeros)."""
+
+    count: int
+
+
+def _write_noise(out, count: int) -> None:
+    while count:
+        out.write(os.urandom(min(count, _BLOCK)))
+        count -= min(count, _BLOCK)
 
 
 def _write_zeros(out, count: int) -> None:
@@ -214,8 +236,8 @@ def _mp4_layout(handle, file_size: int) -> _Layout:
 
 def _free_box(gap: int) -> list:
     if gap <= _MP4_COMPACT_MAX:
-        return [struct.pack(">I4s", gap, b"free"), gap - 8]
-    return [struct.pack(">I4sQ", 1, b"free", gap), gap - 16]
+        return [struct.pack(">I4s", gap, b"free"), _Noise(gap - 8)]
+    return [struct.pack(">I4sQ", 1, b"free", gap), _Noise(gap - 16)]
 
 
 # WebM: EBML elements of (ID, data size, data), both as variable-size integers, RFC 8794 sections
@@ -283,11 +305,11 @@ def _ebml_size(value: int, width: int) -> bytes:
 
 
 def _void(gap: int) -> list:
-    """A Void element of exactly ``gap`` bytes: ID, the narrowest size that fits, zeros."""
+    """A Void element of exactly ``gap`` bytes: ID, the narrowest size that fits, random bytes."""
     for width in range(1, 9):
         data_size = gap - 1 - width
         if 0 <= data_size < 2 ** (7 * width) - 1:  # all ones would mean "unknown"
-            return [bytes([_VOID_ID]) + _ebml_size(data_size, width), data_size]
+            return [bytes([_VOID_ID]) + _ebml_size(data_size, width), _Noise(data_size)]
     raise ValueError(f"a Void element cannot be {gap} bytes long")
 
 

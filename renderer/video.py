@@ -55,7 +55,12 @@ def fps_arg(fps: float) -> str:
 class EncodeSettings:
     """Codec settings shared by every output (defaults measured: ``docs/encoding.md``)."""
 
-    crf_h264: int = 20  # x264 constant rate factor
+    crf_h264: int = 20  # x264 constant rate factor, when h264_cbr_bits_per_pixel is None
+    # x264 constant bitrate with filler (the blinding: every sample of a clip of one size, length
+    # and rate takes the same bytes whatever its motion), in bits per pixel of each frame; None
+    # for constant quality (crf_h264). Measured: docs/encoding.md, "Constant bitrate".
+    h264_cbr_bits_per_pixel: float | None = 0.15
+    h264_cbr_buffer_frames: float = 1.0  # the HRD buffer, in frames' worth of the bitrate
     h264_preset: str = "veryfast"  # x264 speed preset
     h264_tune: str | None = None  # x264 tune (e.g. "animation"), None for none
     crf_vp9: int = 33  # libvpx-vp9 constant quality
@@ -81,6 +86,7 @@ def _output_args(
     fmt: str,
     out_path: Path,
     *,
+    size_px: tuple[int, int],
     fps: float,
     n_frames: int,
     audio: Path | None,
@@ -92,7 +98,8 @@ def _output_args(
     rate = fps_arg(fps)
     command = []
     if fmt == "mp4":
-        command += ["-c:v", "libx264", "-preset", encode.h264_preset, "-crf", str(encode.crf_h264)]
+        command += ["-c:v", "libx264", "-preset", encode.h264_preset]
+        command += _h264_rate_args(encode, size_px, fps)
         if encode.h264_tune:
             command += ["-tune", encode.h264_tune]
         command += ["-pix_fmt", "yuv420p", "-movflags", "+faststart"]
@@ -116,6 +123,28 @@ def _output_args(
     return command
 
 
+def _h264_rate_args(encode: EncodeSettings, size_px, fps: float) -> list[str]:
+    """x264's rate control: constant quality, or a constant bitrate whose HRD is signalled
+    (``nal-hrd=cbr``), so x264 fills every frame short of its share with filler NAL units.
+
+    A buffer of a frame or two leaves no frame room to differ, and a fixed frame-type pattern
+    (``b-adapt=0``, no scene cuts) keeps the ``ctts`` and ``stss`` tables the same for every
+    motion, so a phrase's MP4s of one length come out the same size, sample for sample.
+    """
+    if encode.h264_cbr_bits_per_pixel is None:
+        return ["-crf", str(encode.crf_h264)]
+    width, height = size_px
+    # x264 takes whole kbit/s (ffmpeg divides by 1000) and refuses 0; a buffer rounded up past
+    # one frame lets frames differ again, so it is rounded down
+    rate_bps = 1000 * max(1, round(encode.h264_cbr_bits_per_pixel * width * height * fps / 1000))
+    buffer_bits = 1000 * max(1, int(rate_bps / fps * encode.h264_cbr_buffer_frames / 1000))
+    rate = str(rate_bps)
+    return [
+        "-b:v", rate, "-minrate", rate, "-maxrate", rate, "-bufsize", str(buffer_bits),
+        "-x264-params", "nal-hrd=cbr:force-cfr=1:b-adapt=0:scenecut=0",
+    ]  # fmt: skip
+
+
 def ffmpeg_command(
     fmt: str,
     out_path: Path,
@@ -132,7 +161,9 @@ def ffmpeg_command(
     in ``pix_fmt`` (a key of :data:`PIX_FMTS`) from stdin and writes ``fmt`` ('mp4', 'webm' or
     :data:`REFERENCE_FORMAT`) to ``out_path``. ``bottom_up`` frames (OpenGL's row order) are
     flipped by ffmpeg's vflip, which moves row pointers and copies nothing."""
-    output = _output_args(fmt, out_path, fps=fps, n_frames=n_frames, audio=audio, encode=encode)
+    output = _output_args(
+        fmt, out_path, size_px=size_px, fps=fps, n_frames=n_frames, audio=audio, encode=encode
+    )
     command = _input_args(size_px, fps, audio, pix_fmt) + ["-map", "0:v:0"]
     if bottom_up:
         command += ["-vf", "vflip"]
@@ -163,7 +194,9 @@ def ffmpeg_split_command(
     command += ["-filter_complex", "[0:v]" + ",".join(chain) + "".join(labels)]
     for label, (fmt, path) in zip(labels, outputs.items(), strict=True):
         command += ["-map", label]
-        command += _output_args(fmt, path, fps=fps, n_frames=n_frames, audio=audio, encode=encode)
+        command += _output_args(
+            fmt, path, size_px=size_px, fps=fps, n_frames=n_frames, audio=audio, encode=encode
+        )
     return command
 
 

@@ -138,10 +138,18 @@ def test_webm_padding_is_a_void_at_the_end_of_a_grown_segment(media, copy):
     size_field = after[segment_at + 4 : segment_at + 12]  # ffmpeg writes an 8-byte size
     assert size_field[0] == 0x01
     assert int.from_bytes(size_field[1:], "big") == len(after) - segment_at - 12
-    assert after[-130:-127] == bytes([0xEC, 0x40, 127])  # Void, 2-byte size 127, 127 zeros
-    assert after[-127:] == bytes(127) and after[:-130] == before[: segment_at + 4] + (
-        size_field + before[segment_at + 12 :]
-    )
+    assert after[-130:-127] == bytes([0xEC, 0x40, 127])  # Void, 2-byte size 127, 127 bytes
+    assert after[:-130] == before[: segment_at + 4] + size_field + before[segment_at + 12 :]
+    assert after[-1] != 0 or after[-2] != 0  # random filler: no run of zeros to strip
+
+
+def test_mp4_and_webm_filler_is_random_so_stripping_zeros_finds_no_encoded_size(media, copy):
+    for name in ("faststart_mp4", "webm"):
+        path = copy(name)
+        padding.pad_to(path, path.stat().st_size + 4096)
+        data = path.read_bytes()
+        assert len(data.rstrip(bytes(1))) > len(data) - 8  # a zero run of 8 has odds 2**-64
+        assert len(set(data[-4000:])) > 200  # not one repeated byte either
 
 
 def test_a_segment_size_too_short_to_grow_leaves_the_void_at_root_level(media, tmp_path):
@@ -197,7 +205,7 @@ def test_a_png_gap_beyond_one_chunk_is_split_into_several(media, copy, monkeypat
 )
 def test_a_free_box_is_exactly_the_gap_in_the_compact_or_largesize_form(gap, header):
     pieces = padding._free_box(gap)
-    assert pieces == [header, gap - len(header)]
+    assert pieces == [header, padding._Noise(gap - len(header))]
 
 
 @pytest.mark.parametrize(
@@ -205,7 +213,8 @@ def test_a_free_box_is_exactly_the_gap_in_the_compact_or_largesize_form(gap, hea
                         (2**14 + 2, 3), (2**56 + 7, 8)]
 )  # fmt: skip
 def test_a_void_is_exactly_the_gap_with_the_narrowest_size_that_fits(gap, size_width):
-    header, zeros = padding._void(gap)
+    header, filler = padding._void(gap)
+    zeros = filler.count
     assert header[0] == 0xEC and len(header) == 1 + size_width
     assert header[1] >> (8 - size_width) == 1  # the VINT marker says how wide the size is
     size = int.from_bytes(header[1:], "big") & ~(1 << (7 * size_width))
@@ -347,7 +356,7 @@ def test_an_interrupted_pad_leaves_the_original_and_no_partial_file(copy, tmp_pa
         out.write(bytes(10))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(padding, "_write_zeros", interrupt)
+    monkeypatch.setattr(padding, "_write_noise", interrupt)
     with pytest.raises(KeyboardInterrupt):
         padding.pad_to(path, len(before) + 5000)
     assert path.read_bytes() == before and list(tmp_path.iterdir()) == [path]
