@@ -61,6 +61,11 @@ class EncodeSettings:
     # for constant quality (crf_h264). Measured: docs/encoding.md, "Constant bitrate".
     h264_cbr_bits_per_pixel: float | None = 0.15
     h264_cbr_buffer_frames: float = 1.0  # the HRD buffer, in frames' worth of the bitrate
+    # the least constant bitrate, kbit/s: in a one-frame buffer a small frame's intra picture is
+    # too coarse at 0.15 bit/px (an attention check's text at 128 px is unreadable for its first
+    # three frames, tests/renderer/test_attention.py); 400 kbit/s is 0.98 bit/px at 128 px and
+    # leaves every frame of 330 px or more at h264_cbr_bits_per_pixel
+    h264_cbr_min_kbps: int = 400
     h264_preset: str = "veryfast"  # x264 speed preset
     h264_tune: str | None = None  # x264 tune (e.g. "animation"), None for none
     crf_vp9: int = 33  # libvpx-vp9 constant quality
@@ -136,7 +141,8 @@ def _h264_rate_args(encode: EncodeSettings, size_px, fps: float) -> list[str]:
     width, height = size_px
     # x264 takes whole kbit/s (ffmpeg divides by 1000) and refuses 0; a buffer rounded up past
     # one frame lets frames differ again, so it is rounded down
-    rate_bps = 1000 * max(1, round(encode.h264_cbr_bits_per_pixel * width * height * fps / 1000))
+    rate_kbps = round(encode.h264_cbr_bits_per_pixel * width * height * fps / 1000)
+    rate_bps = 1000 * max(1, encode.h264_cbr_min_kbps, rate_kbps)
     buffer_bits = 1000 * max(1, int(rate_bps / fps * encode.h264_cbr_buffer_frames / 1000))
     rate = str(rate_bps)
     return [
