@@ -17,7 +17,7 @@ from django.utils.html import format_html, format_html_join
 
 from evaluation.admin.clip_pages import ClipTasksAdmin
 from evaluation.admin.uploads import ClipUploadAdmin
-from evaluation.clips import mismatches, readiness
+from evaluation.clips import attention_checks, mismatches, readiness
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -150,7 +150,7 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
     list_filter = ["status", "design", "scale"]
     search_fields = ["title", "slug"]
     filter_horizontal = ["collaborators"]
-    readonly_fields = ["code", "created_at", "ready", "clips", "results"]
+    readonly_fields = ["code", "created_at", "ready", "check_lengths", "clips", "results"]
     inlines = [ConditionInline, AttentionCheckInline]
     actions = ["open_experiments", "close_experiments", "add_mismatched_clips"]
 
@@ -245,6 +245,15 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
             return "Ready: every phrase has a clip for every condition."
         items = format_html_join("", "<li>{}</li>", ((p,) for p in problems))
         return format_html('Not ready:<ul class="ready-problems">{}</ul>', items)
+
+    @admin.display(description="attention checks' lengths")
+    def check_lengths(self, obj):
+        if obj.pk is None or not obj.attention_checks.exists():
+            return "No attention checks."
+        if not (warnings := attention_checks.length_warnings(obj)):
+            return "Every check is as long as the clips of each page it is on."
+        items = format_html_join("", "<li>{}</li>", ((w,) for w in warnings))
+        return format_html('<ul class="check-length-warnings">{}</ul>', items)
 
     @admin.display(description="clips")
     def clips(self, obj):

@@ -121,22 +121,29 @@ def store_phrases(
 
 
 def store_attention_check(
-    experiment: Experiment, instructed_score: int, files: dict[str, Path]
+    experiment: Experiment,
+    instructed_score: int,
+    files: dict[str, Path],
+    per_phrase: dict[int, dict[str, Path]] | None = None,
 ) -> AttentionCheck:
     """A new attention check of ``experiment`` whose clip is ``files`` (``mp4`` required, ``webm``
     and ``poster`` optional), with an :class:`AttentionClip` for each phrase, padded with that
-    phrase's clips. Raises ClipsRefused for a file that cannot be read or padded."""
+    phrase's clips. ``per_phrase`` (``{phrase pk: files}``) gives a phrase a clip of its own (a
+    check rendered at that phrase's length), stored with its own length; the others get
+    ``files``. Raises ClipsRefused for a file that cannot be read or padded."""
+    per_phrase = per_phrase or {}
     problems, probes = [], {}
-    for kind, path in files.items():
-        try:
-            if kind in rules.VIDEO_KINDS:
-                probes[kind] = probe_clip(path)
-            padding.check(path)
-        except ValueError as error:
-            problems.append(f"{kind}: {error}")
+    for where, clip_files in [("", files)] + [(f"phrase {pk} ", f) for pk, f in per_phrase.items()]:
+        for kind, path in clip_files.items():
+            try:
+                if kind in rules.VIDEO_KINDS:
+                    probes[(where, kind)] = probe_clip(path)
+                padding.check(path)
+            except ValueError as error:
+                problems.append(f"{where}{kind}: {error}")
     if problems:
         raise ClipsRefused(problems)
-    frame_count, duration_s = probes["mp4"]
+    frame_count, duration_s = probes[("", "mp4")]
     with _storing() as store, transaction.atomic():
         locked = Experiment.objects.select_for_update().get(pk=experiment.pk)
         check = AttentionCheck(
@@ -152,8 +159,11 @@ def store_attention_check(
         check.save()
         for phrase in locked.phrases.filter(stimuli__isnull=False).distinct():
             clip = AttentionClip(attention_check=check, phrase=phrase)
+            if phrase.pk in per_phrase:
+                own = probes[(f"phrase {phrase.pk} ", "mp4")]
+                clip.own_frame_count, clip.own_duration_s = own
             kept = list(phrase.stimuli.all()) + list(phrase.attention_clips.all())
-            store.pad([(clip, files)], kept)
+            store.pad([(clip, per_phrase.get(phrase.pk, files))], kept)
         return check
 
 

@@ -538,7 +538,11 @@ class AttentionClip(models.Model):
     """An attention check as one phrase's page shows it: the check's clip padded to the byte size
     of that phrase's clips (:mod:`evaluation.clips.store`), so that its ``Content-Length`` does not
     set it apart from the page's stimuli. Its own token, like every clip a browser fetches; what a
-    participant does with it is recorded against the check."""
+    participant does with it is recorded against the check.
+
+    A rendered check is rendered anew for each phrase at that phrase's length
+    (:func:`evaluation.clips.attention_checks.add_rendered_check`): then the clip carries its own
+    ``duration_s`` and ``frame_count``; empty, it is the check's one clip and its length."""
 
     attention_check = models.ForeignKey(
         AttentionCheck, on_delete=models.CASCADE, related_name="clips"
@@ -548,6 +552,9 @@ class AttentionClip(models.Model):
     mp4 = models.FileField(upload_to="stimuli/")
     webm = models.FileField(upload_to="stimuli/", blank=True)
     poster = models.FileField(upload_to="stimuli/", blank=True)
+    # Its own length when rendered for its phrase; null: the check's (one clip for every phrase).
+    own_duration_s = models.FloatField(null=True, blank=True)
+    own_frame_count = models.PositiveIntegerField(null=True, blank=True)
 
     class Meta:
         ordering = ["attention_check", "phrase"]
@@ -569,11 +576,11 @@ class AttentionClip(models.Model):
 
     @property
     def duration_s(self) -> float:
-        return self.attention_check.duration_s
+        return self.own_duration_s or self.attention_check.duration_s
 
     @property
     def frame_count(self) -> int:
-        return self.attention_check.frame_count
+        return self.own_frame_count or self.attention_check.frame_count
 
     @property
     def record_key(self) -> tuple:

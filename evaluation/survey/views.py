@@ -243,7 +243,8 @@ def _captions(clip) -> HttpResponse:
     if phrase is not None:
         words = captions.webvtt(captions.cues_from_timings(phrase.timings or []))
         tracks.append(words)
-    mine = told(check) if check is not None else words
+    # A check's cue lasts as long as this page's copy of it (rendered at its phrase's length).
+    mine = told(clip if isinstance(clip, AttentionClip) else check) if check is not None else words
     data = captions.padded(mine, captions.padded_size(tracks))
     response = HttpResponse(data, content_type=MEDIA_TYPES["vtt"])
     response["Cache-Control"] = "private, max-age=3600"

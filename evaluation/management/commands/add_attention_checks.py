@@ -5,6 +5,11 @@ with the project's renderer (``--render``) or read from ``DIR/attention-<score>.
 ``.webm`` and ``.png`` next to it when present). Each participant enrolled afterwards meets
 every check once, each on its own page drawn from their order seed.
 
+A rendered check takes the length of the clips it stands among: it is rendered at each phrase's
+length (``evaluation.clips.attention_checks.add_rendered_check``), so that on no page is it the
+clip of another length; ``--duration-s`` renders one length for every phrase instead, with a
+warning where that sets it apart.
+
 In the other designs a check is a page of its own: on a pair page one side says "Choose this
 clip: much better" (``--scores 100``); a single-stimulus check says "Answer: Poor" (``--scores
 25``: 0 Bad, 25 Poor, 50 Fair, 75 Good, 100 Excellent). docs/designs.md says how each is judged.
@@ -15,7 +20,13 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
-from evaluation.clips.attention_checks import add_check
+from evaluation.clips.attention_checks import (
+    MIN_READABLE_S,
+    add_check,
+    add_rendered_check,
+    length_warnings,
+    phrase_lengths_s,
+)
 from evaluation.models import Experiment
 from renderer.instructions import score_problem
 
@@ -36,7 +47,10 @@ class Command(BaseCommand):
             "--from", dest="folder", type=Path, help="a folder with attention-<score>.mp4 files"
         )
         parser.add_argument(
-            "--duration-s", type=float, default=6.0, help="length of a rendered clip (seconds)"
+            "--duration-s",
+            type=float,
+            help="one length for every phrase's rendered clip (seconds); by default each "
+            "phrase's check is rendered at that phrase's length",
         )
         parser.add_argument(
             "--size-px", type=int, default=480, help="frame size of a rendered clip (pixels)"
@@ -53,20 +67,50 @@ class Command(BaseCommand):
                 f"{experiment.slider_start} is where the sliders start: a participant who keeps "
                 "the starting value would pass without reading the check"
             )
+        if render and duration_s is None and (short := self.short_phrases(experiment)):
+            self.stderr.write(
+                f"Warning: {short} phrase(s) last under {MIN_READABLE_S:g} s; their checks are "
+                "as long (so as not to stand out), which leaves little time to read the words."
+            )
         with tempfile.TemporaryDirectory() as work:
             for score in scores:
-                if render:
-                    files = self.render(score, Path(work), duration_s, size_px, experiment.design)
-                else:
-                    files = self.found(score, folder)
                 try:
-                    check = add_check(experiment, score, files)
+                    if render and duration_s is None:
+                        check = add_rendered_check(
+                            experiment,
+                            score,
+                            lambda seconds, score=score: self.render(
+                                score, Path(work), seconds, size_px, experiment.design
+                            ),
+                        )
+                    else:
+                        files = (
+                            self.render(score, Path(work), duration_s, size_px, experiment.design)
+                            if render
+                            else self.found(score, folder)
+                        )
+                        check = add_check(experiment, score, files)
                 except ValueError as error:
                     raise CommandError(str(error)) from None
                 self.stdout.write(
-                    f"Added an attention check asking for {score} "
-                    f"({check.frame_count} frames, {check.duration_s:.2f} s)."
+                    f"Added an attention check asking for {score} ({self.lengths(check)})."
                 )
+        for warning in length_warnings(experiment):
+            self.stderr.write(f"Warning: {warning}")
+
+    @staticmethod
+    def lengths(check) -> str:
+        """The check's length, or the range of its per-phrase lengths."""
+        frames = sorted(
+            {clip.frame_count for clip in check.clips.select_related("attention_check")}
+        )
+        if len(frames) > 1:
+            return f"{frames[0]}-{frames[-1]} frames, each phrase's at that phrase's length"
+        return f"{check.frame_count} frames, {check.duration_s:.2f} s"
+
+    @staticmethod
+    def short_phrases(experiment) -> int:
+        return sum(1 for s in phrase_lengths_s(experiment).values() if s < MIN_READABLE_S)
 
     def render(self, score, work: Path, duration_s: float, size_px: int, design: str) -> dict:
         from renderer.attention import render_attention_clip  # OpenGL: only when rendering
@@ -78,7 +122,7 @@ class Command(BaseCommand):
                 score,
                 work,
                 duration_s=duration_s,
-                stem=f"attention-{score}",
+                stem=f"attention-{score}-{round(duration_s * 1000)}ms",
                 settings=settings,
                 design=design,
             )
