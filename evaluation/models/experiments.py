@@ -14,7 +14,7 @@ from django.urls import reverse
 from django.utils import timezone
 
 from evaluation.analysis.population import Population
-from evaluation.models import ordering
+from evaluation.models import ordering, workload
 from stimuli.scales import SCALES, ScoreBand, bands_for
 
 # Everyone who has rated anything: the default of the row methods, for code that filters itself.
@@ -165,12 +165,29 @@ class Experiment(models.Model):
         """The phrases each participant is shown: as set, or all of them when there are fewer."""
         return min(self.phrases_per_participant, self.phrases.count())
 
+    def workload_now(self) -> workload.Workload:
+        """The pages, clips and answers of a participant enrolled now, by enrolment's own rules
+        (:func:`evaluation.models.workload.workload`): what the consent page promises."""
+        return workload.workload(
+            self.design,
+            self.phrases_per_participant_now(),
+            self.shown_conditions().count(),
+            self.attention_checks.count(),
+        )
+
     def pages_per_participant(self) -> int:
-        """A page per phrase, except single-stimulus ratings: a page per clip of those phrases."""
-        phrases = self.phrases_per_participant_now()
-        if self.design == self.Design.ACR:
-            return phrases * self.shown_conditions().count()
-        return phrases
+        """The pages a participant enrolled now goes through: a page per phrase (single-stimulus
+        ratings: a page per clip of those phrases), and outside MUSHRA an attention check's page
+        for each check."""
+        return self.workload_now().pages
+
+    def expected_minutes(self) -> int | None:
+        """How long taking part takes, in whole minutes (docs/running-a-study.md says how it is
+        estimated from the clips' lengths); None while the experiment has no clips."""
+        lengths = Stimulus.objects.filter(
+            phrase__experiment=self, condition__matched__isnull=True
+        ).aggregate(mean=models.Avg("duration_s"))["mean"]
+        return None if lengths is None else self.workload_now().expected_minutes(lengths)
 
     def check_score(self, answer: int) -> int:
         """An answer to an attention check on the checks' 0-100 scale

@@ -68,6 +68,15 @@ def clip_order(seed: int, position: int, count: int) -> list[int]:
     return order
 
 
+def checks_placed(check_count: int, page_count: int) -> int:
+    """How many of ``check_count`` attention checks a participant with ``page_count`` pages meets:
+    one a page (MUSHRA) or a page of its own after one of those pages (the other designs), so as
+    many as there are pages at most. Enrolment (:func:`attention_pages`, :func:`check_pages`) and
+    the count the consent page promises (:func:`evaluation.models.workload.workload`) both ask
+    this."""
+    return min(check_count, page_count)
+
+
 def attention_pages(seed: int, page_count: int, check_ids: Sequence[int]) -> dict[str, int]:
     """Where a participant meets the attention checks: ``{str(position): check id}``.
 
@@ -77,9 +86,16 @@ def attention_pages(seed: int, page_count: int, check_ids: Sequence[int]) -> dic
     """
     rng = random.Random(f"{seed}:attention")
     checks = sorted(check_ids)
-    chosen = rng.sample(checks, min(len(checks), page_count))
+    chosen = rng.sample(checks, checks_placed(len(checks), page_count))
     positions = rng.sample(range(1, page_count + 1), len(chosen))
     return {str(position): check for position, check in zip(positions, chosen, strict=True)}
+
+
+def design_page_count(design: str, phrase_count: int, condition_count: int) -> int:
+    """The pages :func:`design_pages` draws for ``phrase_count`` phrases and ``condition_count``
+    compared conditions, before any attention check's page: one a phrase, or in ``acr`` one a
+    clip of those phrases."""
+    return phrase_count * condition_count if design == "acr" else phrase_count
 
 
 def design_pages(
@@ -137,7 +153,7 @@ def check_pages(
     that phrase's padded copy): on a pair page, the check's clip ``{"check": id}`` and one of that
     page's clips, sides drawn; on a single-stimulus page, the check's clip alone."""
     rng = random.Random(f"{seed}:checks")
-    chosen = rng.sample(sorted(check_ids), min(len(check_ids), len(pages)))
+    chosen = rng.sample(sorted(check_ids), checks_placed(len(check_ids), len(pages)))
     hosts = rng.sample(range(len(pages)), len(chosen))
     phrases, pages = list(phrases), [list(page) for page in pages]
     inserted = []

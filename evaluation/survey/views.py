@@ -90,7 +90,13 @@ def entry(request, code):
         remember_participant(request, participant)
         return redirect(participant)
     browser_key(request)  # a session from the first view on, so a double-clicked consent has one
-    context = {"experiment": experiment, "form": form, "question": question_for(experiment.design)}
+    context = {
+        "experiment": experiment,
+        "form": form,
+        "question": question_for(experiment.design),
+        "pages": experiment.pages_per_participant(),  # as enrolment will draw them
+        "minutes": experiment.expected_minutes(),
+    }
     return render(request, "evaluation/consent.html", context)
 
 

@@ -27,6 +27,17 @@ def test_the_consent_page_counts_phrases_as_the_pages_do_and_says_how_to_come_ba
     assert "your own link, which every phrase page shows" in content
 
 
+def test_the_consent_page_counts_each_attention_checks_page_and_the_time(client, db, clips):
+    from tests.evaluation.factories import add_attention_check, build_experiment
+
+    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.PAIRWISE)
+    add_attention_check(experiment, clips, 100)
+    content = " ".join(client.get(entry_url(experiment)).content.decode().split())
+    assert "on each of 4 pages, numbered &ldquo;Page 1 / 4&rdquo;" in content
+    # 4 pages of two 1-s clips and one answer: 60 + 2 * 8 * 1 + 5 * 4 = 96 s.
+    assert "It takes about 2 minutes" in content
+
+
 def test_consenting_enrols_a_participant_and_goes_to_their_page(client, experiment):
     response = client.post(entry_url(experiment), {"consent": "on"}, HTTP_USER_AGENT="Test/1.0")
     participant = Participant.objects.get()
