@@ -4,20 +4,19 @@ from django.db import migrations, models
 
 
 class Migration(migrations.Migration):
-
     dependencies = [
-        ('evaluation', '0014_designs'),
+        ("evaluation", "0014_designs"),
     ]
 
     operations = [
         migrations.AddField(
-            model_name='attentionclip',
-            name='own_duration_s',
+            model_name="attentionclip",
+            name="own_duration_s",
             field=models.FloatField(blank=True, null=True),
         ),
         migrations.AddField(
-            model_name='attentionclip',
-            name='own_frame_count',
+            model_name="attentionclip",
+            name="own_frame_count",
             field=models.PositiveIntegerField(blank=True, null=True),
         ),
     ]
