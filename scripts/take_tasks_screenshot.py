@@ -28,6 +28,7 @@ def take(base_url: str, slug: str, password: str, out: Path, chromium: str) -> P
         page.locator("#result_list tbody th a").first.click()
         page.get_by_role("link", name="Make clips from text or motion files").click()
         page.get_by_label("Phrases").fill("Yes, I think that works.\nNo, not on a Sunday.")
+        page.get_by_label("make the other conditions' clips anyway").check()  # ground_truth
         page.get_by_role("button", name="Make clips from text").click()
         for _ in range(60):  # until both workers render (they start in seconds, or minutes)
             if page.locator('tr[data-status="running"]').count() >= 2:

@@ -48,6 +48,15 @@ def workers_status(experiment: Experiment) -> dict:
     return heartbeat.status(experiment.clip_jobs.filter(status__in=WAITING).count())
 
 
+def _no_clip_for(names: list[str]) -> str:
+    """What typed text leaves out: the conditions whose motion is the recording."""
+    return (
+        f"No clip is made from typed text for {', '.join(names)}: its motion is the recording, "
+        "which needs a motion file (typed text has no recording). Upload each phrase's motion "
+        'under "Clips from motion files".'
+    )
+
+
 def _enqueue_all(jobs) -> None:
     with transaction.atomic():
         for job in jobs:
@@ -152,6 +161,14 @@ class ClipTasksAdmin:
         given = {"text": form, "models": models}
         if not (form.is_valid() and models.is_valid()):
             return self.tasks_view(request, pk, given)
+        recordings = models.recording_names()
+        if recordings and len(recordings) < len(models.conditions):
+            if not form.cleaned_data["without_recordings"]:
+                form.add_error(None, _no_clip_for(recordings) + (
+                    ' Tick "make the other conditions\' clips anyway" to go on, or choose a '
+                    "model for them."
+                ))  # fmt: skip
+                return self.tasks_view(request, pk, given)
         phrases = form.cleaned_data["phrases"].splitlines()
         table, files = form.cleaned_data["table"], form.cleaned_data["files"]
         try:
@@ -165,6 +182,8 @@ class ClipTasksAdmin:
             return self.tasks_view(request, pk, given)
         _enqueue_all(jobs)
         messages.success(request, f"{len(jobs)} clip tasks queued.")
+        if recordings and jobs:
+            messages.warning(request, _no_clip_for(recordings))
         return self._back(pk)
 
     @method_decorator(require_POST)

@@ -42,6 +42,12 @@ class TextPhrasesForm(forms.Form):
     files = MultipleFileField(
         label="audio and timings files", required=False, widget=MultipleFileInput()
     )
+    without_recordings = forms.BooleanField(
+        label="make the other conditions' clips anyway",
+        required=False,
+        help_text="A condition whose motion is the recording gets no clip from typed text (it "
+        'has no recording): upload its motion under "Clips from motion files".',
+    )
 
     def clean(self):
         data = super().clean()
@@ -118,6 +124,12 @@ class ConditionModelsForm(forms.Form):
         for name, field in cls(experiment=experiment).fields.items():
             data.setdefault(name, field.initial)
         return cls(data, experiment=experiment)
+
+    def recording_names(self) -> list[str]:
+        """The conditions chosen to show the recording: typed text makes no clip of theirs."""
+        return [
+            c.name for c in self.conditions if self.cleaned_data[f"condition_{c.pk}"] == RECORDING
+        ]
 
     def save(self) -> None:
         for condition in self.conditions:

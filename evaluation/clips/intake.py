@@ -96,6 +96,8 @@ def add_text_phrases(
     if not [p for p in items if p]:
         raise JobError("no phrases given: write one phrase per line")
     taken = set(experiment.phrases.values_list("key", flat=True))
+    if repeated := _repeated_texts(experiment, items):
+        raise JobError("; ".join(repeated))
     saved, jobs, problems = [], [], []
     with tempfile.TemporaryDirectory(prefix="speak-") as folder:
         made = []
@@ -127,6 +129,31 @@ def add_text_phrases(
                 default_storage.delete(name)
             raise
     return jobs
+
+
+def _same_text(text: str) -> str:
+    return " ".join(text.split()).casefold()
+
+
+def _repeated_texts(experiment: Experiment, items: list) -> list[str]:
+    """A sentence per typed line whose text is already a phrase of ``experiment`` (naming its
+    key) or an earlier line's: typing it again would make a second phrase and render every clip
+    of it again."""
+    stored = {_same_text(t): key for key, t in experiment.phrases.values_list("key", "text")}
+    found, seen = [], {}
+    for line, item in enumerate(items, start=1):
+        text = _same_text(item[0] if isinstance(item, tuple) else item)
+        if not text:
+            continue
+        if text in stored:
+            found.append(
+                f"line {line}: {item if isinstance(item, str) else item[0]!r} is phrase "
+                f"{stored[text]!r} already; its clips are made or queued (remove the line)"
+            )
+        elif text in seen:
+            found.append(f"line {line}: the same text as line {seen[text]} (remove one)")
+        seen.setdefault(text, line)
+    return found
 
 
 def make_job(phrase: Phrase, condition: Condition, source: str, render: dict | None, **fields):

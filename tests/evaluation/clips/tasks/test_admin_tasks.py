@@ -40,7 +40,8 @@ def test_text_phrases_queue_a_task_per_model_condition(
 ):
     with django_capture_on_commit_callbacks(execute=True):
         answer = admin_client.post(
-            url("tasks_text", experiment), {"phrases": "Yes, fine.\nNo, not at all."}
+            url("tasks_text", experiment),
+            {"without_recordings": "on", "phrases": "Yes, fine.\nNo, not at all."},
         )
     assert answer.status_code == 302
     jobs = ClipJob.objects.all()
@@ -51,14 +52,18 @@ def test_text_phrases_queue_a_task_per_model_condition(
 
 
 def test_empty_text_is_refused_with_a_message(admin_client, experiment):
-    answer = admin_client.post(url("tasks_text", experiment), {"phrases": "  "})
+    answer = admin_client.post(
+        url("tasks_text", experiment), {"without_recordings": "on", "phrases": "  "}
+    )
     assert answer.status_code == 200 and b"one per line" in answer.content
     assert not ClipJob.objects.exists()
 
 
 def test_a_csv_with_a_missing_audio_file_names_its_line(admin_client, experiment):
     table = SimpleUploadedFile("p.csv", b"text,audio,timings\nHello.,,\nBye.,b.wav,b.TextGrid\n")
-    answer = admin_client.post(url("tasks_text", experiment), {"table": table})
+    answer = admin_client.post(
+        url("tasks_text", experiment), {"without_recordings": "on", "table": table}
+    )
     assert b"p.csv, line 3: b.wav, b.TextGrid not uploaded" in answer.content
     assert not Phrase.objects.exists()
 
@@ -85,7 +90,9 @@ def test_conditions_get_a_model_and_checkpoint(admin_client, experiment):
 
 
 def test_only_a_failed_job_can_be_retried(admin_client, experiment):
-    admin_client.post(url("tasks_text", experiment), {"phrases": "Yes."})
+    admin_client.post(
+        url("tasks_text", experiment), {"without_recordings": "on", "phrases": "Yes."}
+    )
     job = ClipJob.objects.first()
     admin_client.post(url("tasks_retry", experiment, job.pk))
     job.refresh_from_db()
@@ -124,6 +131,7 @@ def test_a_csv_gives_phrases_with_and_without_their_own_recording(
     answer = admin_client.post(
         url("tasks_text", experiment),
         {
+            "without_recordings": "on",
             "table": SimpleUploadedFile("p.csv", table),
             "files": [
                 SimpleUploadedFile("own.wav", (tmp_path / "own.wav").read_bytes()),
@@ -162,7 +170,9 @@ def test_text_and_the_choice_of_models_are_saved_in_one_post(admin_client, exper
     ConditionMotion.objects.filter(condition__experiment=experiment).update(model_name="")
     data = {f"condition_{c.pk}": "recording" for c in experiment.conditions.all()}
     data[f"condition_{rnn.pk}"] = "rnn:rnn.pt"
-    answer = admin_client.post(url("tasks_text", experiment), {"phrases": "Yes.", **data})
+    answer = admin_client.post(
+        url("tasks_text", experiment), {"without_recordings": "on", "phrases": "Yes.", **data}
+    )
     assert answer.status_code == 302
     assert ConditionMotion.objects.get(condition=rnn).model_name == "rnn"
     assert list(ClipJob.objects.values_list("condition__name", flat=True)) == ["rnn"]
@@ -172,7 +182,9 @@ def test_a_refused_text_post_saves_no_choice_and_shows_the_one_sent(admin_client
     rnn = experiment.conditions.get(name="rnn")
     data = {f"condition_{c.pk}": "recording" for c in experiment.conditions.all()}
     data[f"condition_{rnn.pk}"] = "rnn_random_words:rnn.pt"
-    answer = admin_client.post(url("tasks_text", experiment), {"phrases": " ", **data})
+    answer = admin_client.post(
+        url("tasks_text", experiment), {"without_recordings": "on", "phrases": " ", **data}
+    )
     assert answer.status_code == 200 and b"one per line" in answer.content
     assert ConditionMotion.objects.get(condition=rnn).model_name == "rnn"  # unchanged
     select = answer.content.decode().split(f'name="condition_{rnn.pk}"', 1)[1].split("</select>")[0]
@@ -181,7 +193,9 @@ def test_a_refused_text_post_saves_no_choice_and_shows_the_one_sent(admin_client
 
 def test_text_with_every_condition_on_the_recording_says_what_to_do(admin_client, experiment):
     data = {f"condition_{c.pk}": "recording" for c in experiment.conditions.all()}
-    answer = admin_client.post(url("tasks_text", experiment), {"phrases": "Yes.", **data})
+    answer = admin_client.post(
+        url("tasks_text", experiment), {"without_recordings": "on", "phrases": "Yes.", **data}
+    )
     assert answer.status_code == 200
     assert (
         "choose a model (not the recording) for at least one condition" in answer.content.decode()
