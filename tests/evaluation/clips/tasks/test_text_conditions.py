@@ -67,9 +67,7 @@ def test_the_same_text_again_names_the_existing_phrase_and_makes_nothing(researc
     )
     content = answer.content.decode()
     assert answer.status_code == 200
-    assert (
-        f"line 2: &#x27;yes,  FINE.&#x27; is phrase &#x27;{phrase.key}&#x27; already" in content
-    )
+    assert f"line 2: &#x27;yes,  FINE.&#x27; is phrase &#x27;{phrase.key}&#x27; already" in content
     assert Phrase.objects.count() == 1 and ClipJob.objects.count() == jobs
 
 
