@@ -92,7 +92,13 @@ def entry(request, code):
         remember_participant(request, participant)
         return redirect(participant)
     browser_key(request)  # a session from the first view on, so a double-clicked consent has one
-    context = {"experiment": experiment, "form": form, "question": question_for(experiment.design)}
+    context = {
+        "experiment": experiment,
+        "form": form,
+        "question": question_for(experiment.design),
+        "pages": experiment.pages_per_participant(),  # as enrolment will draw them
+        "minutes": experiment.expected_minutes(),
+    }
     return render(request, "evaluation/consent.html", context)
 
 
@@ -271,7 +277,8 @@ def _captions(clip) -> HttpResponse:
     if phrase is not None:
         words = captions.webvtt(captions.cues_from_timings(phrase.timings or []))
         tracks.append(words)
-    mine = told(check) if check is not None else words
+    # A check's cue lasts as long as this page's copy of it (rendered at its phrase's length).
+    mine = told(clip if isinstance(clip, AttentionClip) else check) if check is not None else words
     data = captions.padded(mine, captions.padded_size(tracks))
     response = HttpResponse(data, content_type=MEDIA_TYPES["vtt"])
     response["Cache-Control"] = "private, max-age=3600"
