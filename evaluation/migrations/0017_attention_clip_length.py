@@ -5,7 +5,7 @@ from django.db import migrations, models
 
 class Migration(migrations.Migration):
     dependencies = [
-        ("evaluation", "0014_designs"),
+        ("evaluation", "0016_pageview_answer"),
     ]
 
     operations = [
