@@ -29,8 +29,8 @@ from evaluation.admin.forms import (
     MotionForm,
     TextPhrasesForm,
 )
-from evaluation.clips import heartbeat, intake, tasks
-from evaluation.models import ClipJob, Experiment, ExperimentHead, ordering
+from evaluation.clips import heartbeat, intake, readiness, tasks
+from evaluation.models import ClipJob, Experiment, ExperimentHead, live, ordering
 from evaluation.models.ownership import experiment_for
 
 
@@ -46,6 +46,41 @@ def workers_status(experiment: Experiment) -> dict:
     """How many task workers live, and a warning when none does while the experiment's clip
     tasks wait (:func:`evaluation.clips.heartbeat.status`)."""
     return heartbeat.status(experiment.clip_jobs.filter(status__in=WAITING).count())
+
+
+def next_steps(jobs: list[ClipJob], fixed: set[int]) -> None:
+    """Set on each of ``jobs`` (one experiment's) ``retry_offered`` (only where a retry can
+    work) and ``next_step``: what happened, in a sentence, and what the researcher can do.
+    ``fixed`` are the phrases whose clips can no longer change (:mod:`evaluation.models.live`)."""
+    failed = {j.phrase_id for j in jobs if j.status == ClipJob.Status.FAILED}
+    for job in jobs:
+        job.retry_offered = job.can_retry() and job.phrase_id not in fixed
+        job.next_step = _next_step(job, fixed, failed)
+
+
+def _next_step(job: ClipJob, fixed: set[int], failed: set[int]) -> str:
+    done, waiting = ClipJob.Status.DONE, (ClipJob.Status.QUEUED, ClipJob.Status.RUNNING)
+    if job.status == done:
+        return "Published: participants who enrol from now on can be shown this phrase."
+    if job.phrase_id in fixed:
+        what = "Refused" if job.status == ClipJob.Status.FAILED else "It will not be published"
+        return (
+            f"{what}, and a retry would be refused again: participants have this phrase in "
+            "their pages and someone has answered, so its clips cannot change. To show new "
+            f"clips, {live.INSTEAD}."
+        )
+    if job.is_stalled() or job.is_unpublished():
+        return "Its worker was lost: Retry runs it again."
+    if job.status == ClipJob.Status.FAILED:
+        return "Failed: fix what the error names if it is about your files or settings, then Retry."
+    if job.status == ClipJob.Status.RENDERED and job.phrase_id in failed:
+        return "Waits for another clip of this phrase that failed: retry that one."
+    if job.status in waiting or job.status == ClipJob.Status.RENDERED:
+        return (
+            "Nobody sees this phrase until all of its clips are published; participants "
+            "enrolled before keep their pages."
+        )
+    return ""
 
 
 def _enqueue_all(jobs) -> None:
@@ -117,6 +152,7 @@ class ClipTasksAdmin:
         # The newest phrases first: what was just submitted is at the top.
         jobs = experiment.clip_jobs.select_related("phrase", "condition")
         jobs = list(jobs.order_by("-phrase__pk", "condition__pk"))
+        next_steps(jobs, live.fixed_phrase_ids(experiment))
         given = forms_given or {}
         context = {
             **self.admin_site.each_context(request),
@@ -135,6 +171,7 @@ class ClipTasksAdmin:
             "head": ExperimentHead.objects.filter(experiment=experiment).first(),
             "workers": workers_status(experiment),
             "lost_workers": set(heartbeat.lost_ids()),
+            "ready_notes": readiness.check_notes(experiment),
         }
         return TemplateResponse(request, "admin/evaluation/tasks/list.html", context)
 

@@ -240,11 +240,19 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
 
     @admin.display(description="ready to open")
     def ready(self, obj):
-        problems = readiness.check(obj)
+        facts = readiness.facts_of(obj)
+        problems, notes = readiness.problems(facts), readiness.notes(facts)
+        shown = format_html_join("", "<li>{}</li>", ((n,) for n in notes))
+        if notes:
+            shown = format_html('<ul class="ready-notes" id="ready-notes">{}</ul>', shown)
         if not problems:
+            if notes:
+                return format_html(
+                    "Ready: every phrase participants can draw has its clips.{}", shown
+                )
             return "Ready: every phrase has a clip for every condition."
         items = format_html_join("", "<li>{}</li>", ((p,) for p in problems))
-        return format_html('Not ready:<ul class="ready-problems">{}</ul>', items)
+        return format_html('Not ready:<ul class="ready-problems">{}</ul>{}', items, shown)
 
     @admin.display(description="clips")
     def clips(self, obj):

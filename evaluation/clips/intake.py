@@ -21,7 +21,15 @@ from django.core.files.storage import default_storage
 from django.db import transaction
 
 from evaluation.clips import tables
-from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
+from evaluation.models import (
+    ClipJob,
+    Condition,
+    ConditionMotion,
+    Experiment,
+    Phrase,
+    live,
+    ordering,
+)
 from stimuli import pipeline
 
 
@@ -173,8 +181,12 @@ def add_motion_clip(
     """A job that renders the uploaded ``motion_file`` for phrase ``key`` and ``condition``.
 
     A new phrase needs ``audio_file`` (its WAV); an existing one keeps its audio unless one is
-    given. Raises JobError (nothing stored) for a WAV that cannot be read or a phrase with none.
+    given. Raises JobError (nothing stored) for a WAV that cannot be read or a phrase with none,
+    and for a phrase whose clips are fixed (:func:`evaluation.models.live.refusal`): a clip
+    rendered for it could never be published.
     """
+    if refused := live.refusal(experiment, [key]):
+        raise JobError(refused)
     phrase = experiment.phrases.filter(key=key).first()
     if phrase is None:
         if audio_file is None:

@@ -21,7 +21,8 @@ def publish_phrase(phrase_id: int) -> bool:
     The new clips and those the phrase already has are padded together to one byte size per
     kind, and the Stimulus rows are created or updated in one transaction, with the jobs marked
     done. Raises JobError when a clip cannot be read or padded, when the phrase's clips differ
-    in length by more than a frame, or when the experiment already has responses.
+    in length by more than a frame, or when the phrase's clips are fixed because participants
+    have it in their pages and someone has answered (:mod:`evaluation.models.live`).
     """
     phrase = Phrase.objects.select_related("experiment").get(pk=phrase_id)
     jobs = list(phrase.clip_jobs.select_related("condition"))

@@ -3,10 +3,15 @@
 :func:`problems` is the rule, a plain function over plain facts (:class:`ExperimentFacts`), tested
 without a database; :func:`check` gathers the facts of a stored experiment and applies it. The
 admin shows the result on the experiment's page and refuses to open an experiment that has any.
+
+A **live** experiment (open, or answered by anyone) is judged by the phrases participants can
+draw: a phrase whose clips are not all stored yet reaches nobody until they are
+(``Phrase.objects.ready_for``), so it is no reason to call the experiment not ready;
+:func:`notes` says that it is being prepared instead.
 """
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from evaluation.clips import rules
 
@@ -42,13 +47,32 @@ class ExperimentFacts:
     twins: Mapping[str, str] = field(default_factory=dict)
     # Speech appropriateness: the keys of the phrases with no mismatch source drawn.
     undrawn: list[str] = field(default_factory=list)
+    # Open, or answered by anyone: participants draw only the phrases with all their clips.
+    live: bool = False
+    # The keys of the phrases with clip tasks still to finish (queued, rendering or rendered).
+    rendering: frozenset[str] = frozenset()
 
 
 def problems(facts: ExperimentFacts) -> list[str]:
-    """Every reason the experiment cannot be opened, one sentence each; [] when it is ready."""
+    """Every reason the experiment cannot be opened, one sentence each; [] when it is ready.
+
+    In a live experiment the phrases still waiting for clips (:func:`incomplete`) are left out:
+    nobody draws them until they have all their clips."""
     found = _condition_problems(facts)
     if not facts.phrases:
         found.append(NO_PHRASES)
+    if facts.live and facts.phrases:
+        waiting = incomplete(facts)
+        facts = replace(
+            facts,
+            phrases={k: v for k, v in facts.phrases.items() if k not in waiting},
+            undrawn=[k for k in facts.undrawn if k not in waiting],
+        )
+        if not facts.phrases:
+            found.append(
+                "No phrase has a clip of every condition yet, so nobody can enrol: wait for "
+                "the clips being made, or upload them."
+            )
     if facts.design == "appropriateness" and facts.conditions:
         found += _mismatch_problems(facts)
     compared = [name for name, _ in facts.conditions if name not in facts.twins]
@@ -57,6 +81,36 @@ def problems(facts: ExperimentFacts) -> list[str]:
     names = [name for name, _ in facts.conditions]
     for key, clips in facts.phrases.items():
         found += _phrase_problems(key, clips, names)
+    return found
+
+
+def incomplete(facts: ExperimentFacts) -> list[str]:
+    """The keys of the phrases that lack a clip of some condition."""
+    names = [name for name, _ in facts.conditions]
+    return [key for key, clips in facts.phrases.items() if any(n not in clips for n in names)]
+
+
+def notes(facts: ExperimentFacts) -> list[str]:
+    """What a live experiment's researcher should know of its phrases still waiting for clips,
+    one sentence each: none of them is a reason not to be ready (:func:`problems`)."""
+    if not facts.live:
+        return []
+    waiting = incomplete(facts)
+    rendering = [key for key in waiting if key in facts.rendering]
+    stuck = [key for key in waiting if key not in facts.rendering]
+    found = []
+    if rendering:
+        found.append(
+            f"{len(rendering)} phrase(s) ({_listing(rendering)}) are being prepared: they reach "
+            "participants who enrol after all of their clips are published; participants "
+            "enrolled before keep the pages they were drawn."
+        )
+    if stuck:
+        found.append(
+            f"Phrase(s) {_listing(stuck)} lack a clip of some condition and no clip task is "
+            "making one: no participant gets them until their clips are stored (upload them, "
+            "or retry their failed tasks on the clip tasks page)."
+        )
     return found
 
 
@@ -140,10 +194,15 @@ def _listing(names: list[str]) -> str:
 
 def facts_of(experiment) -> ExperimentFacts:
     """The facts of a stored ``experiment`` (an unsaved one has no conditions or phrases)."""
-    from evaluation.models import Stimulus  # the rule above needs no Django
+    from evaluation.models import ClipJob, Stimulus  # the rule above needs no Django
 
-    conditions, phrases, twins, undrawn = [], {}, {}, []
+    conditions, phrases, twins, undrawn, rendering, answered = [], {}, {}, [], frozenset(), False
     if experiment.pk is not None:
+        answered = experiment.has_responses()
+        waiting = [ClipJob.Status.QUEUED, ClipJob.Status.RUNNING, ClipJob.Status.RENDERED]
+        rendering = frozenset(
+            experiment.clip_jobs.filter(status__in=waiting).values_list("phrase__key", flat=True)
+        )
         conditions = list(experiment.conditions.values_list("name", "role"))
         twins = dict(
             experiment.conditions.filter(matched__isnull=False).values_list("name", "matched__name")
@@ -169,9 +228,16 @@ def facts_of(experiment) -> ExperimentFacts:
         design=experiment.design,
         twins=twins,
         undrawn=undrawn,
+        live=experiment.is_open or answered,
+        rendering=rendering,
     )
 
 
 def check(experiment) -> list[str]:
     """:func:`problems` of a stored experiment."""
     return problems(facts_of(experiment))
+
+
+def check_notes(experiment) -> list[str]:
+    """:func:`notes` of a stored experiment."""
+    return notes(facts_of(experiment))

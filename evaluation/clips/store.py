@@ -11,6 +11,9 @@ motion and the study's own stimuli (:mod:`.publishing`), and attention checks
 - **Padded**: a phrase's files, per kind, are padded to one byte size (``renderer.padding``),
   its stored files and its attention clips (:class:`AttentionClip`) included, so that no file's
   ``Content-Length`` names its condition or marks the check on a page.
+- **Live**: once anyone has answered, the clips of a phrase in any participant's pages are
+  fixed (:mod:`evaluation.models.live`): they are never stored anew, added to or padded again;
+  a new phrase's clips, and a new check's copies that fit the stored sizes, are stored.
 - **All or nothing**: the database work runs in one transaction and every file copied into
   storage is removed again if anything fails; files a change makes obsolete are removed only
   once it has been committed.
@@ -30,7 +33,15 @@ from django.db import transaction
 
 from evaluation.clips import rules
 from evaluation.clips.rules import SUFFIXES
-from evaluation.models import AttentionCheck, AttentionClip, Experiment, Phrase, Stimulus, ordering
+from evaluation.models import (
+    AttentionCheck,
+    AttentionClip,
+    Experiment,
+    Phrase,
+    Stimulus,
+    live,
+    ordering,
+)
 from renderer import padding
 from stimuli.manifest import ManifestError, PhraseSpec
 
@@ -46,8 +57,8 @@ class ClipsRefused(ManifestError):
 
 
 class ImportRefused(Exception):
-    """The experiment cannot take these clips (slug taken, responses exist); the message says
-    why."""
+    """The experiment cannot take these clips (slug taken; a phrase that participants have
+    drawn once anyone has answered, :mod:`evaluation.models.live`); the message says why."""
 
 
 def probe_clip(path: Path) -> tuple[int, float]:
@@ -104,18 +115,16 @@ def store_phrases(
     clip replaces that condition's stored clip (its token stays). The length rule is applied to
     each phrase's new clips with the stored ones it keeps.
 
-    Raises ClipsRefused or ImportRefused (the experiment has responses); then nothing is stored.
+    Raises ClipsRefused, or ImportRefused for a phrase whose clips are fixed
+    (:func:`evaluation.models.live.refusal`); then nothing is stored.
     """
     if probes is None:
         probes = check_phrases(phrases)
     with _storing() as store, transaction.atomic():
         made = experiment() if callable(experiment) else experiment
         locked = Experiment.objects.select_for_update().get(pk=made.pk)
-        if locked.has_responses():
-            raise ImportRefused(
-                f"experiment {locked.slug!r} already has responses; its stimuli cannot be "
-                "changed (make a new experiment instead)"
-            )
+        if refused := live.refusal(locked, [spec.key for spec in phrases]):
+            raise ImportRefused(refused)
         store.phrases(locked, phrases, probes)
         return locked
 
@@ -125,7 +134,9 @@ def store_attention_check(
 ) -> AttentionCheck:
     """A new attention check of ``experiment`` whose clip is ``files`` (``mp4`` required, ``webm``
     and ``poster`` optional), with an :class:`AttentionClip` for each phrase, padded with that
-    phrase's clips. Raises ClipsRefused for a file that cannot be read or padded."""
+    phrase's clips. Raises ClipsRefused for a file that cannot be read or padded, and
+    ImportRefused when a phrase's clips are fixed (:mod:`evaluation.models.live`) and would have
+    to grow to the check's size; then nothing is stored."""
     problems, probes = [], {}
     for kind, path in files.items():
         try:
@@ -150,10 +161,14 @@ def store_attention_check(
                 path, f"stimuli/{ordering.new_token()}{SUFFIXES[kind]}"
             )
         check.save()
+        fixed = live.fixed_phrase_ids(locked)
         for phrase in locked.phrases.filter(stimuli__isnull=False).distinct():
             clip = AttentionClip(attention_check=check, phrase=phrase)
             kept = list(phrase.stimuli.all()) + list(phrase.attention_clips.all())
-            store.pad([(clip, files)], kept)
+            grows = None
+            if phrase.pk in fixed:
+                grows = live.growth_refusal(locked, phrase.key, "the check's clip")
+            store.pad([(clip, files)], kept, refuse_growth=grows)
         return check
 
 
@@ -214,10 +229,13 @@ class _Store:
         if problems:
             raise ClipsRefused(problems)
 
-    def pad(self, new: list[tuple], kept: list) -> None:
+    def pad(self, new: list[tuple], kept: list, refuse_growth: str | None = None) -> None:
         """Pad the files of ``new`` (``(row, {kind: a path, or a stored file})``) with the stored
         files of ``kept`` (rows of one phrase that stay) to one size per kind; store the new files
-        on their rows, store anew each kept file that had to grow, and save the rows."""
+        on their rows, store anew each kept file that had to grow, and save the rows.
+
+        With ``refuse_growth`` (the kept rows are fixed: :mod:`evaluation.models.live`), a kept
+        file that would have to grow raises ImportRefused with that message instead."""
         groups: dict[str, list[Path]] = {}
         planned = []  # (row, kind, padded copy, its stored size or None for a new file)
         for row, files in new:
@@ -239,6 +257,10 @@ class _Store:
                     planned.append((row, kind, copy, copy.stat().st_size))
         for group in groups.values():
             padding.equalise_sizes(group)
+        if refuse_growth and any(
+            size is not None and copy.stat().st_size != size for _, _, copy, size in planned
+        ):
+            raise ImportRefused(refuse_growth)
         changed: dict[int, tuple] = {}
         for row, kind, copy, size in planned:
             if size is not None and copy.stat().st_size == size:

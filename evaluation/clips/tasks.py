@@ -14,7 +14,7 @@ from django_tasks import task
 from django.db import transaction
 
 from evaluation.clips import heartbeat, intake, worker
-from evaluation.models import ClipJob
+from evaluation.models import ClipJob, live
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +59,13 @@ def enqueue(job: ClipJob, *, publish_only: bool = False) -> ClipJob:
 
 
 def retry(job: ClipJob) -> ClipJob:
-    """Run a failed job, or one whose worker was lost, again; JobError for any other."""
+    """Run a failed job, or one whose worker was lost, again; JobError for any other, and for
+    one whose phrase's clips are fixed (:mod:`evaluation.models.live`): its run would be
+    refused again."""
+    if refused := live.refusal(job.experiment, [job.phrase.key]):
+        raise intake.JobError(
+            f"{job.phrase.key} / {job.condition.name} cannot be retried: {refused}"
+        )
     if not job.can_retry():
         raise intake.JobError(f"{job}: only a failed or stalled job can be retried")
     return enqueue(job, publish_only=job.is_unpublished())

@@ -15,7 +15,8 @@ The checks, from each file's content, never its name:
   ``STIMULUS_UPLOAD_MAX_FILES`` files and unpacks to at most ``STIMULUS_UPLOAD_MAX_BYTES``, the
   limit of any upload; each phrase it names ends with a clip for every condition;
 - conditions are the experiment's own; a phrase not yet in it needs its text;
-- an experiment with responses keeps its stimuli.
+- once anyone has answered, a phrase in participants' pages keeps its clips; new phrases may
+  still come in (:mod:`evaluation.models.live`).
 """
 
 import os
@@ -34,7 +35,7 @@ from django.core.files.storage import default_storage
 from django.core.files.uploadhandler import FileUploadHandler, StopUpload
 
 from evaluation.clips import rules, store, tables
-from evaluation.models import Experiment, Phrase, Stimulus
+from evaluation.models import Experiment, Phrase, Stimulus, live
 from renderer import padding
 from renderer.video import VideoInfo, probe_video
 from stimuli.manifest import (
@@ -144,11 +145,8 @@ class _Upload:
 
     def check(self, *, complete_phrases: bool) -> None:
         """Check every planned file and phrase, adding a problem for each fault found."""
-        if self.experiment.has_responses():
-            self.problems[:] = [
-                f"{self.experiment.title}: the experiment already has responses; its stimuli "
-                "cannot be changed (make a new experiment for new stimuli)"
-            ]
+        if refused := live.refusal(self.experiment, self.phrases):
+            self.problems[:] = [f"{self.experiment.title}: {refused}"]
             return
         infos = {}
         for phrase in self.phrases.values():

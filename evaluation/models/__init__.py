@@ -23,6 +23,7 @@ from evaluation.models.experiments import (
 from evaluation.models.participation import (
     AttentionAnswer,
     ClipEvent,
+    PageUnavailable,
     PageView,
     PairAnswer,
     Participant,
@@ -42,6 +43,7 @@ __all__ = [
     "ConditionMotion",
     "Experiment",
     "ExperimentHead",
+    "PageUnavailable",
     "PageView",
     "PairAnswer",
     "Participant",

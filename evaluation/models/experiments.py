@@ -9,7 +9,7 @@ from datetime import UTC
 from django.apps import apps
 from django.conf import settings
 from django.db import models
-from django.db.models import Q
+from django.db.models import Count, Q
 from django.urls import reverse
 from django.utils import timezone
 
@@ -162,8 +162,9 @@ class Experiment(models.Model):
         return self.is_open or (self.status == self.Status.DRAFT and user.is_staff)
 
     def phrases_per_participant_now(self) -> int:
-        """The phrases each participant is shown: as set, or all of them when there are fewer."""
-        return min(self.phrases_per_participant, self.phrases.count())
+        """The phrases a participant enrolling now is shown: as set, or every phrase that has
+        all its clips (:meth:`PhraseQuerySet.ready_for`) when fewer have."""
+        return min(self.phrases_per_participant, Phrase.objects.ready_for(self).count())
 
     def pages_per_participant(self) -> int:
         """A page per phrase, except single-stimulus ratings: a page per clip of those phrases."""
@@ -188,6 +189,13 @@ class Experiment(models.Model):
         """The conditions compared with each other: all but the hidden mismatched twins of the
         appropriateness design (:attr:`Condition.matched`)."""
         return self.conditions.filter(matched__isnull=True)
+
+    def page_conditions(self):
+        """The conditions whose clips a page of this design shows: the compared ones, and for
+        speech appropriateness their mismatched twins too."""
+        if self.design == self.Design.APPROPRIATENESS:
+            return self.conditions.all()
+        return self.shown_conditions()
 
     def completion_link(self, completion_code: str) -> str:
         return self.completion_url.replace("{code}", completion_code) if self.completion_url else ""
@@ -293,6 +301,9 @@ class Experiment(models.Model):
                 letter = ordering.letters(len(shown))[shown.index(rating.stimulus_id)]
             else:
                 stimuli = by_phrase[response.phrase_id]
+                if participant.drawn_stimuli:  # the page's clips as drawn at enrolment
+                    drawn = set(participant.drawn_stimuli[response.position - 1])
+                    stimuli = [pk for pk in stimuli if pk in drawn]
                 # An attention check on the page is one more clip, after the stimuli (as clips_at).
                 check_id = participant.attention_pages.get(str(response.position))
                 n_clips = len(stimuli) + (str(check_id) in check_ids)
@@ -431,6 +442,26 @@ class Condition(models.Model):
         return result
 
 
+class PhraseQuerySet(models.QuerySet):
+    def ready_for(self, experiment: "Experiment") -> "PhraseQuerySet":
+        """``experiment``'s phrases that have a stored clip of every condition its pages show
+        (:meth:`Experiment.page_conditions`): the only ones a participant can draw.
+
+        Derived from the Stimulus rows, not kept in a flag: a phrase's clips are stored in one
+        transaction (:func:`evaluation.clips.store.store_phrases`), so a phrase becomes ready
+        at the commit that stores its last clip, and no flag can disagree with the rows (a
+        condition added since, a stimulus deleted in the admin)."""
+        needed = list(experiment.page_conditions().values_list("pk", flat=True))
+        if not needed:
+            return self.none()
+        clips = Count("stimuli", filter=Q(stimuli__condition__in=needed), distinct=True)
+        return (
+            self.filter(experiment=experiment)
+            .annotate(clips_shown=clips)
+            .filter(clips_shown=len(needed))
+        )
+
+
 class Phrase(models.Model):
     experiment = models.ForeignKey(Experiment, on_delete=models.CASCADE, related_name="phrases")
     key = models.CharField(max_length=100)
@@ -443,6 +474,8 @@ class Phrase(models.Model):
     mismatch_source = models.ForeignKey(
         "self", on_delete=models.SET_NULL, null=True, blank=True, related_name="+"
     )
+
+    objects = PhraseQuerySet.as_manager()
 
     class Meta:
         ordering = ["experiment", "key"]

@@ -26,6 +26,18 @@ _PAGE_STIMULI = CompiledQuery(
 )
 
 
+class PageUnavailable(Exception):
+    """A participant's page has no clip to show: its phrase's clips (or the phrase) were deleted
+    after it was drawn. The survey answers a plain 503 page and logs it; it is never stored."""
+
+    def __init__(self, participant: "Participant", position: int):
+        self.participant, self.position = participant, position
+        super().__init__(
+            f"participant {participant.code}: page {position} (phrase id "
+            f"{participant.phrase_order[position - 1]}) has no clip to show"
+        )
+
+
 class Participant(models.Model):
     experiment = models.ForeignKey(
         Experiment, on_delete=models.CASCADE, related_name="participants"
@@ -56,6 +68,11 @@ class Participant(models.Model):
     # the one clip), drawn at enrolment (evaluation.models.ordering.design_pages); [] for MUSHRA,
     # whose pages show every clip of the phrase in phrase_order.
     page_clips = models.JSONField(default=list, blank=True)
+    # MUSHRA: each page's Stimulus pks in condition order, drawn at enrolment, so that a clip
+    # stored later never joins a page drawn before (the page shows them in the order drawn from
+    # order_seed); [] for the other designs, and for participants enrolled before it was kept,
+    # whose pages show the phrase's stimuli as they are when shown.
+    drawn_stimuli = models.JSONField(default=list, blank=True)
 
     class Meta:
         ordering = ["experiment", "consented_at"]
@@ -95,16 +112,26 @@ class Participant(models.Model):
         ``seed`` draws the orders (a new random one by default; simulated participants pass
         theirs), ``fields`` are stored as given (``simulated``, ``consented_at``).
 
+        The phrases are drawn among those that have a clip of every condition the pages show
+        (``Phrase.objects.ready_for``): a phrase whose clips are still being made reaches only
+        participants who enrol after its last clip is stored.
+
         Raises IntegrityError when this browser or this Prolific id is already enrolled, and
-        ValueError when the design needs a clip the experiment lacks.
+        ValueError when no phrase has all its clips yet or the design needs a clip the
+        experiment lacks.
         """
         seed = ordering.new_seed() if seed is None else seed
-        phrase_ids = list(experiment.phrases.values_list("pk", flat=True))
-        order = ordering.phrase_order(seed, phrase_ids, experiment.phrases_per_participant_now())
+        phrase_ids = list(Phrase.objects.ready_for(experiment).values_list("pk", flat=True))
+        if not phrase_ids:
+            raise ValueError(f"no phrase has a clip of every condition yet ({_lacking(experiment)})")
+        count = min(experiment.phrases_per_participant, len(phrase_ids))
+        order = ordering.phrase_order(seed, phrase_ids, count)
         check_ids = list(experiment.attention_checks.values_list("pk", flat=True))
-        page_clips = []
+        page_clips, drawn = [], []
         attention = ordering.attention_pages(seed, len(order), check_ids)
-        if experiment.design != Experiment.Design.MUSHRA:
+        if experiment.design == Experiment.Design.MUSHRA:
+            drawn = _mushra_pages(experiment, order)
+        else:
             order, page_clips = _design_pages(experiment, order, seed)
             # A check is a page of its own here: these pages ask no score of a clip.
             order, page_clips, attention = ordering.check_pages(
@@ -115,6 +142,7 @@ class Participant(models.Model):
             consented_at=fields.pop("consented_at", timezone.now()),
             phrase_order=order,
             page_clips=page_clips,
+            drawn_stimuli=drawn,
             order_seed=seed,
             attention_pages=attention,
             user_agent=user_agent[:500],
@@ -144,7 +172,10 @@ class Participant(models.Model):
 
         The stimuli come with their phrase in one query (every clip report asks for them). A
         page of the other designs shows the clips drawn for it, in their drawn order (left, right):
-        A is the left clip, B the right one."""
+        A is the left clip, B the right one.
+
+        Raises :class:`PageUnavailable` for a page that has no clip left to show (its phrase
+        or its clips deleted since it was drawn)."""
         if self.page_clips:
             entries, phrase_id = self.page_clips[position - 1], self.phrase_order[position - 1]
             ids = [pk for pk in entries if not isinstance(pk, dict)]
@@ -155,13 +186,18 @@ class Participant(models.Model):
                     shown += self._attention_clip(entry["check"], phrase_id)
                 elif entry in found:
                     shown.append(found[entry])
+            if not shown:
+                raise PageUnavailable(self, position)
             return list(zip(ordering.letters(len(shown)), shown, strict=True))
         clips = _PAGE_STIMULI.run(self.phrase_order[position - 1])
-        if not clips:  # a phrase without stimuli, or one deleted: as phrase_at answers
-            clips = list(self.phrase_at(position).stimuli.order_by("condition_id"))
+        if self.drawn_stimuli:  # the clips drawn at enrolment, less any deleted since
+            drawn = set(self.drawn_stimuli[position - 1])
+            clips = [clip for clip in clips if clip.pk in drawn]
+        if not clips:
+            raise PageUnavailable(self, position)
         check_id = self.attention_pages.get(str(position))
         if check_id:
-            clips += self._attention_clip(check_id, clips[0].phrase_id if clips else None)
+            clips += self._attention_clip(check_id, clips[0].phrase_id)
         order = ordering.clip_order(self.order_seed, position, len(clips))
         return list(zip(ordering.letters(len(clips)), [clips[i] for i in order], strict=True))
 
@@ -529,6 +565,34 @@ class Response(models.Model):
 
     def __str__(self):
         return f"{self.participant} page {self.position}"
+
+
+def _lacking(experiment: Experiment) -> str:
+    """What the first of ``experiment``'s phrases lacks, by the phrase's key and the condition's
+    name (never an id): what a pilot of a draft that cannot enrol is told."""
+    needed = list(experiment.page_conditions())
+    if not needed:
+        return "it has no conditions"
+    phrase = experiment.phrases.order_by("key").first()
+    if phrase is None:
+        return "it has no phrases"
+    have = set(phrase.stimuli.values_list("condition_id", flat=True))
+    missing = ", ".join(repr(c.name) for c in needed if c.pk not in have)
+    return f"phrase {phrase.key!r} has no clip of condition {missing}"
+
+
+def _mushra_pages(experiment: Experiment, phrases: list[int]) -> list[list[int]]:
+    """The Stimulus pks of each of ``phrases``, in condition order: the conditions the pages
+    show (:meth:`Experiment.page_conditions`), as :meth:`Participant.clips_at` lists them."""
+    shown = experiment.page_conditions().values_list("pk", flat=True)
+    by_phrase: dict[int, list[int]] = {phrase: [] for phrase in phrases}
+    for phrase, pk in (
+        Stimulus.objects.filter(phrase_id__in=phrases, condition_id__in=list(shown))
+        .order_by("condition_id")
+        .values_list("phrase_id", "pk")
+    ):
+        by_phrase[phrase].append(pk)
+    return [by_phrase[phrase] for phrase in phrases]
 
 
 def _design_pages(experiment: Experiment, phrases: list[int], seed: int) -> tuple[list, list]:

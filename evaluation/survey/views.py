@@ -4,6 +4,7 @@ Every URL carries a random code (experiment, participant, stimulus token); nothi
 receives names a condition or a database id.
 """
 
+import functools
 import logging
 
 from csp.decorators import csp_exempt
@@ -24,6 +25,7 @@ from django.views.decorators.http import (
 from evaluation.lib import errors
 from evaluation.lib.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
 from evaluation.models import AttentionCheck, AttentionClip, PageView, Participant, viewing
+from evaluation.models.participation import PageUnavailable
 from evaluation.survey.access import (
     browser_key,
     clip_on_show,
@@ -55,6 +57,14 @@ MEDIA_TYPES = {
 }
 # One line per refused page POST, naming the rule (evaluation.models.viewing); no participant data.
 log = logging.getLogger("evaluation.models.viewing")
+# A page or an enrolment that cannot be served (docs/running-a-study.md, "Changing a live study").
+unavailable_log = logging.getLogger("evaluation.survey")
+PAGE_UNAVAILABLE = (
+    "This page of the study cannot be shown just now: its clips are missing on the server. "
+    "Nothing you have done so far is lost, and the problem has been logged for the "
+    "researchers. Please try again later; if it stays, contact the researchers and quote the "
+    "request id below."
+)
 EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION_ID": "session_id"}
 
 
@@ -62,6 +72,23 @@ EXTERNAL_IDS = {"PROLIFIC_PID": "prolific_pid", "STUDY_ID": "study_id", "SESSION
 def home(request):
     """``/``: what this server is; participants come in through the link they were given."""
     return render(request, "evaluation/home.html")
+
+
+def _page_or_unavailable(view):
+    """``view``, or a plain 503 page (and a logged error) when the participant's page has no
+    clip to show (:class:`PageUnavailable`): never a server error."""
+
+    @functools.wraps(view)
+    def wrapped(request, *args, **kwargs):
+        try:
+            return view(request, *args, **kwargs)
+        except PageUnavailable as error:
+            unavailable_log.error(
+                "page unavailable: %s request=%s", error, getattr(request, "request_id", "-")
+            )
+            return errors.unavailable_page(request, PAGE_UNAVAILABLE)
+
+    return wrapped
 
 
 @limited("entry")
@@ -83,7 +110,9 @@ def entry(request, code):
     if request.method == "POST" and form.is_valid():
         try:
             participant = _enrol(request, experiment)
-        except ValueError as error:  # a clip the design needs is missing (a pilot of a draft)
+        except ValueError as error:  # no phrase has all its clips, or a clip the design needs
+            if experiment.is_open:  # a pilot of a draft is told; an open study should not be here
+                unavailable_log.error("enrolment refused in %s: %s", experiment.slug, error)
             return errors.unavailable_page(request, f"This study cannot start yet: {error}.")
         if participant is None:  # the Prolific id was enrolled a moment ago, elsewhere
             return _prolific_id_taken(request, prolific_id_taken(request, experiment))
@@ -94,6 +123,7 @@ def entry(request, code):
     return render(request, "evaluation/consent.html", context)
 
 
+@_page_or_unavailable
 @limited("participant")
 @require_GET
 def participant_home(request, code):
@@ -124,6 +154,7 @@ def start(request, code):
     return redirect(participant)
 
 
+@_page_or_unavailable
 @limited("participant")
 @require_POST
 def submit_page(request, code, position):
@@ -153,6 +184,7 @@ def submit_page(request, code, position):
     return redirect(participant)
 
 
+@_page_or_unavailable
 @limited("participant")
 @require_POST
 def clip_event(request, code, position, letter):

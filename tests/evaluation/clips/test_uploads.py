@@ -324,8 +324,10 @@ def test_the_stimuli_of_an_experiment_with_responses_are_not_changed(files, expe
     before = stored_files(media_root)
     problems = rejected(upload_clip, experiment, "utt-0000", "rnn", {"mp4": uploaded(files["a"])})
     assert problems == [
-        "Head Motion Survey: the experiment already has responses; its stimuli cannot be changed "
-        "(make a new experiment for new stimuli)"
+        "Head Motion Survey: phrase(s) 'utt-0000' of 'head-motion-test' are in the pages of "
+        "participants, and someone has answered: their clips cannot change (no clip is "
+        "replaced, added or padded again); give the new clips to a new phrase (a new key), or "
+        "make a new experiment"
     ]
     assert stored_files(media_root) == before
 

@@ -201,12 +201,19 @@ def test_a_single_stimulus_page_offers_five_categories(client, acr):
         assert f'name="score_A" value="{value}"' in content and label in content
 
 
-def test_a_missing_clip_is_named_when_a_pilot_cannot_enrol(client, clips, db):
+def test_a_phrase_missing_a_clip_is_never_drawn(client, clips, db):
     experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.ACR)
     experiment.phrases.get(key="utt-0001").stimuli.filter(condition__name="rnn").delete()
+    person = enrolled(experiment)
+    assert person.phrase_order == [experiment.phrases.get(key="utt-0000").pk] * 4
+
+
+def test_a_missing_clip_is_named_when_a_pilot_cannot_enrol(client, clips, db):
+    experiment = build_experiment(clips, phrase_count=1, design=Experiment.Design.ACR)
+    experiment.phrases.get(key="utt-0000").stimuli.filter(condition__name="rnn").delete()
     response = client.post(f"/s/{experiment.code}/", {"consent": "on"})  # every clip is shown
     assert response.status_code == 503
-    assert "phrase &#x27;utt-0001&#x27; has no clip of condition &#x27;rnn&#x27;" in (
+    assert "phrase &#x27;utt-0000&#x27; has no clip of condition &#x27;rnn&#x27;" in (
         response.content.decode()
     )
     assert Participant.objects.count() == 0
