@@ -77,6 +77,13 @@ class ConditionInline(admin.TabularInline):
     model = Condition
     extra = 0
 
+    def has_add_permission(self, request, obj=None):
+        """No condition is added once anyone has answered: no drawn phrase could get its clip,
+        so nobody new could enrol (docs/running-a-study.md, "Changing a live study")."""
+        if obj is not None and obj.has_responses():
+            return False
+        return super().has_add_permission(request, obj)
+
     def formfield_for_foreignkey(self, db_field, request, **kwargs):
         if db_field.name == "matched":
             # A twin's condition is one of this experiment's compared conditions: never another
