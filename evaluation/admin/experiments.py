@@ -77,6 +77,13 @@ class ConditionInline(admin.TabularInline):
     model = Condition
     extra = 0
 
+    def has_add_permission(self, request, obj=None):
+        """No condition is added once anyone has answered: no drawn phrase could get its clip,
+        so nobody new could enrol (docs/running-a-study.md, "Changing a live study")."""
+        if obj is not None and obj.has_responses():
+            return False
+        return super().has_add_permission(request, obj)
+
     def formfield_for_foreignkey(self, db_field, request, **kwargs):
         if db_field.name == "matched":
             # A twin's condition is one of this experiment's compared conditions: never another
@@ -245,11 +252,19 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
 
     @admin.display(description="ready to open")
     def ready(self, obj):
-        problems = readiness.check(obj)
+        facts = readiness.facts_of(obj)
+        problems, notes = readiness.problems(facts), readiness.notes(facts)
+        shown = format_html_join("", "<li>{}</li>", ((n,) for n in notes))
+        if notes:
+            shown = format_html('<ul class="ready-notes" id="ready-notes">{}</ul>', shown)
         if not problems:
+            if notes:
+                return format_html(
+                    "Ready: every phrase participants can draw has its clips.{}", shown
+                )
             return "Ready: every phrase has a clip for every condition."
         items = format_html_join("", "<li>{}</li>", ((p,) for p in problems))
-        return format_html('Not ready:<ul class="ready-problems">{}</ul>', items)
+        return format_html('Not ready:<ul class="ready-problems">{}</ul>{}', items, shown)
 
     @admin.display(description="attention checks' lengths")
     def check_lengths(self, obj):
