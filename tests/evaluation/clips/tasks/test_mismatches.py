@@ -314,6 +314,10 @@ def test_the_admin_action_adds_them_and_reports_with_a_message(
     client.force_login(django_user_model.objects.create_superuser("boss", password="pw"))
     monkeypatch.setenv("HEADMOTION_CORPUS", str(corpus.root))
     experiment = made_here(corpus)
+    # A draft, as a researcher adds mismatches before opening: an open experiment's page says of
+    # phrases still waiting for clips that they are being prepared (readiness.notes) instead.
+    experiment.status = Experiment.Status.DRAFT
+    experiment.save(update_fields=["status"])
     mushra = experiment_with_models("mushra")
     change = reverse("admin:evaluation_experiment_change", args=[experiment.pk])
     assert b"have no mismatched twin yet" in client.get(change).content
