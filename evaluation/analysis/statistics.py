@@ -16,11 +16,15 @@ What each figure is computed over:
 - **Per pair of conditions** (:func:`compare_pairs`): everything is over per-participant
   condition means. The paired t-test, the Wilcoxon signed-rank test (SciPy's defaults:
   ``zero_method="wilcox"``, ``method="auto"``), the mean difference with its t-based 95 % CI and
-  Cohen's d_z use the participants who rated both conditions. Welch's t-test treats the two
+  Cohen's d_z use the participants who rated both conditions. The Wilcoxon test ranks *exact*
+  differences (:func:`exact_participant_means`): float means of whole points come out a few
+  bits apart where they are equal, which hid the ties from SciPy (it then used the exact null,
+  which ties forbid, and ranked equal differences apart). Welch's t-test treats the two
   conditions' means as independent samples (every participant who rated each): it ignores the
   pairing and is there because the study's published figures can only be re-read that way (see
-  docs/table-5-2.md). Each test's p-values are Holm-corrected across all pairs (statsmodels
-  ``multipletests(method="holm")``, over the pairs whose p-value is defined).
+  docs/table-5-2.md). Each test's p-values are Holm-corrected across all pairs (:func:`holm`,
+  NumPy, tested against statsmodels' ``multipletests(method="holm")``; over the pairs whose
+  p-value is defined).
 - **Cohen's d_z** is the mean of the paired differences over their SD (``ddof=1``). Its 95 % CI is
   the exact interval from the noncentral t distribution (Steiger & Fouladi's inversion): with
   ``t = d_z * sqrt(n)`` and ``df = n - 1``, the limits are the noncentrality parameters ``ncp``
@@ -52,6 +56,7 @@ import math
 import warnings
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 from itertools import combinations
 from typing import Literal
 
@@ -62,6 +67,10 @@ CONFIDENCE = 0.95
 # The largest follow-up study the report sizes. A d_z near 0 (two conditions rated alike) would
 # otherwise send the search to astronomically large n, where SciPy's t quantile fails outright.
 FOLLOW_UP_LIMIT = 100_000
+# Rank tests read each score as the nearest fraction with at most this denominator (see
+# exact_score): the survey's whole points come out exactly, as would any finer step a scale might
+# have (halves, tenths), and float noise in a score (anything below about 5e-7) vanishes.
+SCORE_DENOMINATOR = 1000
 
 
 @dataclass(frozen=True)
@@ -187,6 +196,53 @@ def participant_means(ratings: Ratings) -> dict[Hashable, dict[Hashable, float]]
     }
 
 
+def exact_score(score: float) -> Fraction:
+    """``score`` as the exact value a rank test compares: the nearest fraction with a
+    denominator of at most :data:`SCORE_DENOMINATOR`.
+
+    Why not the float: a rank test asks which values are *equal*, and float arithmetic answers
+    that wrongly. Each participant's condition mean is a multiple of 1/k (k phrases), and two
+    participants' equal differences of such means, computed in floats, come out a few bits apart
+    (7/9 - 4/9 is not 5/9 - 2/9 in binary), so SciPy saw no ties where there were many. Every
+    scale the survey stores is whole points (0-100 sliders, 1-5 categories, -2..+2 answers), so
+    reading a score back as a small-denominator fraction is exact, and the sums and means built
+    from it with :class:`~fractions.Fraction` are exact too.
+    """
+    return Fraction(float(score)).limit_denominator(SCORE_DENOMINATOR)
+
+
+def exact_participant_means(ratings: Ratings) -> dict[Hashable, dict[Hashable, Fraction]]:
+    """``{condition: {participant: exact mean score}}``, as :func:`participant_means` but in
+    exact arithmetic over :func:`exact_score`, for the rank tests."""
+    sums: dict = {}
+    for participant, condition, score in zip(
+        ratings.participant, ratings.condition, ratings.score, strict=True
+    ):
+        total, count = sums.setdefault(condition, {}).get(participant, (Fraction(0), 0))
+        sums[condition][participant] = (total + exact_score(score), count + 1)
+    return {
+        condition: {p: total / count for p, (total, count) in sums[condition].items()}
+        for condition in ratings.conditions
+    }
+
+
+def signed_rank_test(differences: Sequence[Fraction]) -> tuple[float, float]:
+    """``(statistic, p)`` of the two-sided Wilcoxon signed-rank test of exact ``differences``
+    (SciPy 1.15's defaults: zeros dropped from the ranks; the exact null for n <= 50 without ties
+    or zeros; with them, every sign flip enumerated for n <= 13, else the normal approximation
+    with the tie correction); NaN when every difference is 0.
+
+    SciPy is given ``float(d)``: a Fraction converts to the float nearest to it, so equal
+    differences give equal floats and a difference and its negation give opposite ones. Distinct
+    fractions with denominators this small never meet at one float, so SciPy sees exactly the
+    ties there are."""
+    values = np.array([float(d) for d in differences])
+    if not len(values) or not np.any(values != 0):
+        return math.nan, math.nan
+    result = stats.wilcoxon(values)
+    return float(result.statistic), float(result.pvalue)
+
+
 def mean_ci(values: Sequence[float], confidence: float = CONFIDENCE) -> tuple[float, float]:
     """The t-based confidence interval of the mean of ``values`` (NaN for fewer than two)."""
     values = np.asarray(values, dtype=float)
@@ -300,9 +356,9 @@ def compare_pairs(
     ``alpha`` and ``power`` set the follow-up sample size (``alpha`` divided by the number of
     pairs); ``confidence`` the intervals.
     """
-    means = participant_means(ratings)
+    means, exact = participant_means(ratings), exact_participant_means(ratings)
     pairs = list(combinations(ratings.conditions, 2))
-    rows = [_compare(means[a], means[b], confidence) for a, b in pairs]
+    rows = [_compare(means[a], means[b], exact[a], exact[b], confidence) for a, b in pairs]
     adjusted = {
         test: holm([row[f"{test}_p"] for row in rows]) for test in ("paired", "wilcoxon", "welch")
     }
@@ -320,7 +376,7 @@ def compare_pairs(
     ]
 
 
-def _compare(means_a: dict, means_b: dict, confidence: float) -> dict:
+def _compare(means_a: dict, means_b: dict, exact_a: dict, exact_b: dict, confidence: float) -> dict:
     both = [p for p in means_a if p in means_b]
     x = np.array([means_a[p] for p in both])
     y = np.array([means_b[p] for p in both])
@@ -340,14 +396,9 @@ def _compare(means_a: dict, means_b: dict, confidence: float) -> dict:
         row |= dict.fromkeys(("paired_t", "paired_df", "paired_p", "d_z"), math.nan)
         row |= dict.fromkeys(("d_z_ci_low", "d_z_ci_high"), math.nan)
 
-    if len(both) > 0 and np.any(differences != 0):
-        wilcoxon = stats.wilcoxon(x, y)
-        row["wilcoxon_statistic"], row["wilcoxon_p"] = (
-            float(wilcoxon.statistic),
-            float(wilcoxon.pvalue),
-        )
-    else:
-        row["wilcoxon_statistic"], row["wilcoxon_p"] = math.nan, math.nan
+    row["wilcoxon_statistic"], row["wilcoxon_p"] = signed_rank_test(
+        [exact_a[p] - exact_b[p] for p in both]
+    )
 
     a_values, b_values = np.array(list(means_a.values())), np.array(list(means_b.values()))
     if len(a_values) > 1 and len(b_values) > 1 and (np.std(a_values) > 0 or np.std(b_values) > 0):

@@ -67,7 +67,18 @@ def assert_matches(rows: list[dict], report) -> None:
         expected = stats.ttest_rel(a, b)
         assert pair.paired_t == pytest.approx(expected.statistic, abs=TOLERANCE)
         assert pair.paired_p == pytest.approx(expected.pvalue, abs=TOLERANCE)
-        assert pair.wilcoxon_p == pytest.approx(stats.wilcoxon(a, b).pvalue, abs=TOLERANCE)
+        # The rank test on exact values: every participant rated each condition on the same
+        # phrases, so the difference of their integer score sums is the difference of means
+        # times the phrase count, exactly (float means would break its ties).
+        sums = {
+            (c, p): sum(
+                int(r["score"]) for r in rows if (r["condition"], r["participant"]) == (c, p)
+            )
+            for c in (pair.a, pair.b)
+            for p in people
+        }
+        exact = [sums[pair.a, p] - sums[pair.b, p] for p in people]
+        assert pair.wilcoxon_p == pytest.approx(stats.wilcoxon(exact).pvalue, abs=TOLERANCE)
 
 
 @pytest.mark.slow  # over 1.5 s: not in make test-quick

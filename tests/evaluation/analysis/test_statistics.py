@@ -43,6 +43,27 @@ def close(value, expected, tol=1e-9):
     return value == pytest.approx(expected, rel=tol, abs=tol)
 
 
+def integer_differences(ratings: Ratings, a, b, both) -> np.ndarray:
+    """Each participant's (mean a - mean b) times one common denominator, in integers: the
+    scores are whole points, so this is the difference exactly, scaled (independent of the
+    module's Fractions)."""
+    sums, counts = {}, {}
+    for participant, condition, score in zip(
+        ratings.participant, ratings.condition, ratings.score, strict=True
+    ):
+        key = (participant, condition)
+        sums[key] = sums.get(key, 0) + int(score)
+        counts[key] = counts.get(key, 0) + 1
+    common = math.lcm(*counts.values())
+    return np.array(
+        [
+            sums[p, a] * (common // counts[p, a]) - sums[p, b] * (common // counts[p, b])
+            for p in both
+        ],
+        dtype=np.int64,
+    )
+
+
 def means_by_mask(ratings: Ratings, condition) -> dict:
     """Each participant's mean for ``condition``, by boolean masks (not the module's code path)."""
     result = {}
@@ -183,7 +204,8 @@ def test_pairwise_tests_match_scipy_and_statsmodels(design, request):
         means_a, means_b = means_by_mask(ratings, pair.a), means_by_mask(ratings, pair.b)
         both = sorted(set(means_a) & set(means_b))
         x, y = np.array([means_a[p] for p in both]), np.array([means_b[p] for p in both])
-        paired, wilcoxon = stats.ttest_rel(x, y), stats.wilcoxon(x, y)
+        paired = stats.ttest_rel(x, y)
+        wilcoxon = stats.wilcoxon(integer_differences(ratings, pair.a, pair.b, both))
         welch = stats.ttest_ind(list(means_a.values()), list(means_b.values()), equal_var=False)
         d = x - y
         ci = stats.t.interval(0.95, len(d) - 1, loc=d.mean(), scale=stats.sem(d))
@@ -583,3 +605,96 @@ def test_holm_is_statsmodels_holm_over_the_finite_pvalues(no_gc_collect, pvalues
     expected = iter(multipletests(finite, method="holm")[1] if finite else [])
     for p, a in zip(pvalues, adjusted, strict=True):
         assert math.isnan(a) if math.isnan(p) else a == pytest.approx(next(expected), abs=1e-15)
+
+
+# --- rank tests on exact values -----------------------------------------------------------------
+
+
+def two_conditions(scores_a, scores_b, phrases: int) -> Ratings:
+    """Ratings of conditions a and b, ``phrases`` per participant, from flat score lists."""
+    rows = []
+    for i, (score_a, score_b) in enumerate(zip(scores_a, scores_b, strict=True)):
+        participant, phrase = f"P{i // phrases:02d}", f"q{i % phrases}"
+        rows.append(
+            {"participant": participant, "phrase": phrase, "condition": "a", "score": score_a}
+        )
+        rows.append(
+            {"participant": participant, "phrase": phrase, "condition": "b", "score": score_b}
+        )
+    return Ratings.from_records(rows)
+
+
+def test_the_signed_rank_test_sees_the_ties_of_means_of_nine_phrases():
+    # Nine phrases a participant: every mean is a multiple of 1/9. Each of these participants
+    # rates a 3 points over b on 3 phrases and on no other, so every difference is 1/3, but
+    # computed in floats (mean a - mean b) they come out a few bits apart.
+    rng = np.random.default_rng(3)
+    scores_a, scores_b = [], []
+    for _ in range(20):
+        base = rng.integers(20, 90, 9)
+        shift = np.array([3, 3, 3, 0, 0, 0, 0, 0, 0])
+        scores_a += (base + rng.permutation(shift)).tolist()
+        scores_b += base.tolist()
+    ratings = two_conditions(scores_a, scores_b, 9)
+    means = {c: means_by_mask(ratings, c) for c in ("a", "b")}
+    floats = [means["a"][p] - means["b"][p] for p in sorted(means["a"])]
+    assert len(set(floats)) > 1  # the floats break the tie ...
+    (pair,) = compare_pairs(ratings)
+    tied = stats.wilcoxon(np.full(20, 3))  # ... which the exact values keep: all 20 tied
+    assert close(pair.wilcoxon_statistic, tied.statistic) and close(pair.wilcoxon_p, tied.pvalue)
+    assert pair.wilcoxon_p != pytest.approx(stats.wilcoxon(floats).pvalue, rel=1e-3)
+
+
+def test_w_of_a_tiny_tied_example_by_hand():
+    # Differences 1, 1, -1, 2, 2, 3 (one phrase each): |d| ranks 1, 1, 1 -> 2 each (average of
+    # 1..3), 2, 2 -> 4.5 each, 3 -> 6. W+ = 2 + 2 + 4.5 + 4.5 + 6 = 19, W- = 2; W = min = 2.
+    # With ties SciPy (n <= 13) enumerates all 2^6 sign flips: P(W <= 2) two-sided counts the
+    # flips whose W+ or W- is at most 2.
+    (pair,) = compare_pairs(two_conditions([51, 51, 49, 52, 52, 53], [50] * 6, 1))
+    assert pair.wilcoxon_statistic == 2.0
+    ranks = [2, 2, 2, 4.5, 4.5, 6]
+    extreme = 0
+    for flips in range(2**6):
+        plus = sum(r for k, r in enumerate(ranks) if flips >> k & 1)
+        extreme += min(plus, sum(ranks) - plus) <= 2
+    assert close(pair.wilcoxon_p, extreme / 2**6)
+
+
+score_tables = st.integers(2, 5).flatmap(
+    lambda phrases: st.tuples(
+        st.just(phrases),
+        st.lists(st.integers(0, 100), min_size=6 * phrases, max_size=6 * phrases),
+        st.lists(st.integers(0, 100), min_size=6 * phrases, max_size=6 * phrases),
+        st.floats(-1e-9, 1e-9, allow_nan=False),
+        st.lists(
+            st.floats(-1e-9, 1e-9, allow_nan=False), min_size=12 * phrases, max_size=12 * phrases
+        ),
+    )
+)
+
+
+@given(score_tables)
+@settings(max_examples=60, deadline=None)
+def test_float_noise_never_changes_a_rank_test(table):
+    phrases, scores_a, scores_b, shift, noise = table
+    clean = compare_pairs(two_conditions(scores_a, scores_b, phrases))[0]
+    n = len(scores_a)
+    shifted = two_conditions([s + shift for s in scores_a], [s + shift for s in scores_b], phrases)
+    noisy = two_conditions(
+        [s + e for s, e in zip(scores_a, noise[:n], strict=True)],
+        [s + e for s, e in zip(scores_b, noise[n:], strict=True)],
+        phrases,
+    )
+    for other in (compare_pairs(shifted)[0], compare_pairs(noisy)[0]):
+        assert other.wilcoxon_statistic == clean.wilcoxon_statistic or (
+            math.isnan(other.wilcoxon_statistic) and math.isnan(clean.wilcoxon_statistic)
+        )
+        assert other.wilcoxon_p == clean.wilcoxon_p or (
+            math.isnan(other.wilcoxon_p) and math.isnan(clean.wilcoxon_p)
+        )
+    ratings = two_conditions(scores_a, scores_b, phrases)
+    exact = integer_differences(ratings, "a", "b", ratings.participants)
+    if np.any(exact != 0):
+        expected = stats.wilcoxon(exact)
+        assert close(clean.wilcoxon_statistic, expected.statistic)
+        assert close(clean.wilcoxon_p, expected.pvalue)
