@@ -9,10 +9,13 @@ condition's motion made for this phrase (*matched*) and its motion made for anot
 on five points, read from the matched clip's side: +2 matched much better ... -2 mismatched much
 better, 0 no difference (:func:`score_for`).
 
-**Per condition** (:func:`by_condition`): the mean appropriateness score (MAS) over its answers,
-with a t-based 95 % interval; the share preferring the matched clip among the answers with a
-preference, with its Wilson interval, and a two-sided exact binomial test against 1/2, Holm over
-the conditions. **Between conditions** (:func:`compare_conditions`): each participant's MAS per
+**Per condition** (:func:`by_condition`), at the level of participants, since each gives
+several answers per condition: the mean appropriateness score (MAS) is the mean of the
+participants' own MAS, with a t-based 95 % interval over participants; the share preferring
+the matched clip among the answers with a preference, with a cluster-robust interval
+(participants the clusters); a sign test over participants of each one's net preference
+(answers for the matched clip minus those for the mismatched, participants at 0 dropped), Holm
+over the conditions. **Between conditions** (:func:`compare_conditions`): each participant's MAS per
 condition, compared pair by pair with a paired t-test over the participants who answered both
 (Holm over the pairs), as :mod:`evaluation.analysis.statistics` compares MUSHRA's conditions.
 
@@ -31,7 +34,12 @@ from itertools import combinations
 import numpy as np
 
 from evaluation.analysis.pairwise import balanced_counts
-from evaluation.analysis.statistics import holm, mean_ci
+from evaluation.analysis.statistics import (
+    clustered_share_ci,
+    holm,
+    mean_ci,
+    participant_sign_test,
+)
 
 SCORES = {
     2: "matched much better",
@@ -59,44 +67,50 @@ def score_for(matched_side: str, answer: int) -> int:
 class ConditionAppropriateness:
     condition: Hashable
     n: int  # answers
-    mas: float  # mean appropriateness score, -2 .. 2
-    mas_low: float  # t-based interval of the mean
+    n_participants: int  # participants with an answer
+    mas: float  # mean over participants of their own mean appropriateness score, -2 .. 2
+    mas_low: float  # t-based interval over participants
     mas_high: float
-    prefer_matched: int
+    prefer_matched: int  # answers
     prefer_mismatched: int
     ties: int
-    share_matched: float  # prefer_matched / (prefer_matched + prefer_mismatched)
-    share_low: float  # Wilson interval
+    share_matched: float  # prefer_matched / (prefer_matched + prefer_mismatched), answers pooled
+    share_low: float  # cluster-robust interval, participants the clusters
     share_high: float
-    binomial_p: float  # two-sided, against 1/2
+    participants_matched: int  # participants with more answers for the matched clip than against
+    participants_mismatched: int  # fewer
+    participants_even: int  # as many: dropped from the sign test
+    binomial_p: float  # sign test over participants: two-sided exact binomial against 1/2
     binomial_p_holm: float
 
 
 def by_condition(
     answers: Sequence[Mapping], conditions: Sequence[Hashable], confidence: float = CONFIDENCE
 ) -> list[ConditionAppropriateness]:
-    """Per condition (in the order of ``conditions``), from rows with ``condition`` and
-    ``score`` (+2 .. -2, as :func:`score_for` reads an answer)."""
-    from scipy import stats
-    from statsmodels.stats.proportion import proportion_confint
-
+    """Per condition (in the order of ``conditions``), from rows with ``participant``,
+    ``condition`` and ``score`` (+2 .. -2, as :func:`score_for` reads an answer); see the
+    module docstring for what each figure is computed over."""
     rows = []
     for condition in conditions:
-        scores = np.array([r["score"] for r in answers if r["condition"] == condition], float)
-        mas = float(scores.mean()) if len(scores) else math.nan
-        low, high = mean_ci(scores, confidence)
+        people: dict[Hashable, list[int]] = {}
+        for r in answers:
+            if r["condition"] == condition:
+                people.setdefault(r["participant"], []).append(r["score"])
+        scores = np.array([s for own in people.values() for s in own], float)
+        own_mas = np.array([np.mean(own) for own in people.values()])
+        mas = float(own_mas.mean()) if len(own_mas) else math.nan
+        low, high = mean_ci(own_mas, confidence)
         matched, mismatched = int((scores > 0).sum()), int((scores < 0).sum())
         decided = matched + mismatched
-        if decided:
-            share_low, share_high = proportion_confint(
-                matched, decided, alpha=1 - confidence, method="wilson"
-            )
-            share, p = matched / decided, stats.binomtest(matched, decided, 0.5).pvalue
-        else:
-            share = share_low = share_high = p = math.nan
+        wins = np.array([sum(s > 0 for s in own) for own in people.values()], int)
+        losses = np.array([sum(s < 0 for s in own) for own in people.values()], int)
+        share = matched / decided if decided else math.nan
+        share_low, share_high = clustered_share_ci(wins, wins + losses, confidence)
+        sign = participant_sign_test(wins - losses)
         rows.append(
-            [condition, len(scores), mas, low, high, matched, mismatched,
-             len(scores) - decided, share, float(share_low), float(share_high), float(p)]
+            [condition, len(scores), len(people), mas, low, high, matched, mismatched,
+             len(scores) - decided, share, share_low, share_high, sign.positive, sign.negative,
+             sign.even, sign.p]
         )  # fmt: skip
     adjusted = holm([row[-1] for row in rows])
     return [

@@ -6,10 +6,12 @@ besides ``participant``, ``phrase``, ``left``, ``right`` and ``answer``, each ha
 much better .. -2 mismatched much better). :func:`build_appropriateness_report` computes, with
 :mod:`evaluation.analysis.appropriateness`:
 
-- **per condition** (:func:`~evaluation.analysis.appropriateness.by_condition`): the mean
-  appropriateness score (MAS, -2 .. 2) over its answers with a t-based 95 % interval, and the
-  share preferring the matched clip among the answers with a preference, with its Wilson
-  interval and a two-sided exact binomial test against 1/2, Holm over the conditions;
+- **per condition** (:func:`~evaluation.analysis.appropriateness.by_condition`), counting
+  participants (each answers several pages of a condition): the mean appropriateness score
+  (MAS, -2 .. 2) as the mean of the participants' own MAS with a t-based 95 % interval over
+  participants; the share preferring the matched clip among the answers with a preference, with
+  a cluster-robust interval (participants the clusters); a sign test over participants of each
+  one's net preference (participants at 0 dropped), Holm over the conditions;
 - **between conditions** (:func:`~evaluation.analysis.appropriateness.compare_conditions`):
   each participant's own MAS per condition, compared by a paired t-test over those who answered
   for both, Holm over the pairs;
@@ -85,7 +87,7 @@ def _figures(rows, per_condition, caption: str) -> list[Figure]:
         [c.mas_high for c in per_condition],
         caption,
         ylabel="MAS (+2 matched much better .. -2 mismatched)",
-        title="Mean appropriateness score per condition with 95 % CI (over its answers)",
+        title="Mean appropriateness score per condition with 95 % CI (over participants' own MAS)",
         ylim=(-2, 2),
         line_at=0.0,
     )
@@ -115,16 +117,23 @@ def format_text(results: AppropriatenessReport) -> str:
         return "\n".join(lines) + "\n"
     lines += ["", f"Computed over {results.caption}", ""]
     lines.append(
-        f"{'condition':<24}{'n':>5}{'MAS':>8}{'95% CI':>18}{'matched':>9}{'mism.':>7}"
-        f"{'none':>6}{'share':>8}{'95% Wilson':>18}{'p':>10}{'p_holm':>10}"
+        "Over participants: MAS = mean of each participant's own MAS, t 95 % CI over "
+        "participants; share over answers with a preference, 95 % CI cluster-robust "
+        "(participants the clusters); sign test over participants' net preference "
+        "(for matched / mismatched / even; even dropped)"
+    )
+    lines.append(
+        f"{'condition':<24}{'n':>5}{'n_p':>5}{'MAS':>8}{'95% CI':>18}{'matched':>9}{'mism.':>7}"
+        f"{'none':>6}{'share':>8}{'95% CI':>18}{'people':>12}{'p':>10}{'p_holm':>10}"
     )
     for c in results.by_condition:
         mas_ci = f"[{c.mas_low:.3f}, {c.mas_high:.3f}]"
         share_ci = f"[{c.share_low:.3f}, {c.share_high:.3f}]"
+        people = f"{c.participants_matched}/{c.participants_mismatched}/{c.participants_even}"
         lines.append(
-            f"{str(c.condition):<24}{c.n:>5}{c.mas:>8.3f}{mas_ci:>18}{c.prefer_matched:>9}"
-            f"{c.prefer_mismatched:>7}{c.ties:>6}{c.share_matched:>8.3f}{share_ci:>18}"
-            f"{c.binomial_p:>10.2e}{c.binomial_p_holm:>10.2e}"
+            f"{str(c.condition):<24}{c.n:>5}{c.n_participants:>5}{c.mas:>8.3f}{mas_ci:>18}"
+            f"{c.prefer_matched:>9}{c.prefer_mismatched:>7}{c.ties:>6}{c.share_matched:>8.3f}"
+            f"{share_ci:>18}{people:>12}{c.binomial_p:>10.2e}{c.binomial_p_holm:>10.2e}"
         )
     lines += ["", f"{'pair (a - b)':<36}{'n':>5}{'MAS diff':>10}{'t':>8}{'p':>10}{'p_holm':>10}"]
     for p in results.pairs:

@@ -10,9 +10,11 @@ conditions), and answers on five points: +2 left much better, +1 left better, 0 
 a preference for the pair ``(a, b)`` whichever side each was on.
 
 **Per pair** (:func:`preferences`): how often ``a`` was preferred, ``b`` was, and neither; the
-share preferring ``a`` among the answers with a preference, with its Wilson interval
-(statsmodels' ``proportion_confint``), and a two-sided sign test of that share against 1/2
-(SciPy's ``binomtest``), Holm-adjusted over the pairs (statsmodels' ``multipletests``).
+share preferring ``a`` among the answers with a preference, with a cluster-robust interval
+(participants the clusters: a participant answers a pair several times, and those answers are
+not independent); and a two-sided sign test over participants of each one's net preference
+(answers preferring ``a`` minus those preferring ``b``; participants at 0 dropped), Holm-adjusted
+over the pairs (:func:`evaluation.analysis.statistics.holm`).
 
 **Bradley-Terry** (:func:`bradley_terry`): each condition's strength ``s`` such that ``a`` is
 preferred to ``b`` with probability ``1 / (1 + exp(s_b - s_a))``, fitted by maximum likelihood
@@ -35,7 +37,7 @@ from itertools import combinations
 
 import numpy as np
 
-from evaluation.analysis.statistics import holm
+from evaluation.analysis.statistics import clustered_share_ci, holm, participant_sign_test
 
 ANSWERS = {
     2: "left much better",
@@ -72,40 +74,44 @@ class PairPreference:
     prefer_a: int
     prefer_b: int
     ties: int  # "no preference"
-    share_a: float  # prefer_a / (prefer_a + prefer_b); NaN with no preference given
-    share_low: float  # Wilson interval of share_a
+    share_a: float  # prefer_a / (prefer_a + prefer_b), answers pooled; NaN with no preference
+    share_low: float  # cluster-robust interval of share_a, participants the clusters
     share_high: float
-    sign_p: float  # two-sided binomial test of share_a against 1/2
+    n_participants: int  # participants who answered this pair
+    participants_a: int  # participants whose net preference is for a
+    participants_b: int  # for b
+    participants_even: int  # net 0: dropped from the sign test
+    sign_p: float  # sign test over participants: two-sided exact binomial against 1/2
     sign_p_holm: float
 
 
 def preferences(
     answers: Sequence[Mapping], conditions: Sequence[Hashable], confidence: float = CONFIDENCE
 ) -> list[PairPreference]:
-    """Per pair of ``conditions`` (in their order), from answer rows with ``left``, ``right``
-    and ``answer`` (see the module docstring)."""
-    from scipy import stats
-    from statsmodels.stats.proportion import proportion_confint
-
+    """Per pair of ``conditions`` (in their order), from answer rows with ``participant``,
+    ``left``, ``right`` and ``answer`` (see the module docstring)."""
     counts = {pair: [0, 0, 0] for pair in combinations(conditions, 2)}
+    people: dict[tuple, dict[Hashable, list[int]]] = {pair: {} for pair in counts}
     for row in answers:
         pair = _pair_of(row["left"], row["right"], conditions)
         value = answer_for(row["left"], row["right"], row["answer"], pair[0])
         counts[pair][0 if value > 0 else 1 if value < 0 else 2] += 1
+        own = people[pair].setdefault(row["participant"], [0, 0])  # [for a, for b]
+        own[0] += value > 0
+        own[1] += value < 0
     rows = []
     for (a, b), (wins_a, wins_b, ties) in counts.items():
         decided = wins_a + wins_b
-        if decided:
-            low, high = proportion_confint(wins_a, decided, alpha=1 - confidence, method="wilson")
-            share, p = wins_a / decided, stats.binomtest(wins_a, decided, 0.5).pvalue
-        else:
-            share = low = high = p = math.nan
-        rows.append([a, b, decided + ties, wins_a, wins_b, ties, share, low, high, p])
+        own = np.array(list(people[a, b].values()), int).reshape(-1, 2)
+        low, high = clustered_share_ci(own[:, 0], own[:, 0] + own[:, 1], confidence)
+        share = wins_a / decided if decided else math.nan
+        sign = participant_sign_test(own[:, 0] - own[:, 1])
+        rows.append(
+            [a, b, decided + ties, wins_a, wins_b, ties, share, low, high, len(own),
+             sign.positive, sign.negative, sign.even, sign.p]
+        )  # fmt: skip
     adjusted = holm([row[-1] for row in rows])
-    return [
-        PairPreference(*row[:6], *(float(x) for x in row[6:]), sign_p_holm=h)
-        for row, h in zip(rows, adjusted, strict=True)
-    ]
+    return [PairPreference(*row, sign_p_holm=h) for row, h in zip(rows, adjusted, strict=True)]
 
 
 def _pair_of(left, right, conditions: Sequence[Hashable]) -> tuple:

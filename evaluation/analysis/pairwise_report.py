@@ -7,8 +7,9 @@ The input is the answer rows of :meth:`evaluation.models.Experiment.pair_rows` (
 
 - **per pair of conditions** (:func:`~evaluation.analysis.pairwise.preferences`): the answers
   preferring each and those with no preference, the share preferring the first among the
-  answers with a preference with its 95 % Wilson interval, a two-sided exact sign test against
-  1/2, Holm over the pairs; the same shares as a **win-rate matrix**;
+  answers with a preference with a cluster-robust 95 % interval (participants the clusters), a
+  two-sided exact sign test over participants of each one's net preference (participants at 0
+  dropped), Holm over the pairs; the same shares as a **win-rate matrix**;
 - **Bradley-Terry strengths** (:func:`~evaluation.analysis.pairwise.bradley_terry`, log scale,
   centred on 0) with 95 % percentile intervals over participant resamples
   (:func:`~evaluation.analysis.pairwise.bootstrap_strengths`: 10,000, seeded; 0.2-0.4 s);
@@ -243,13 +244,19 @@ def format_text(results: PairwiseReport) -> str:
         return "\n".join(lines) + "\n"
     lines += ["", f"Computed over {results.caption}", ""]
     lines.append(
+        "Share over answers with a preference, 95 % CI cluster-robust (participants the "
+        "clusters); sign test over participants' net preference (for a / for b / even; even "
+        "dropped)"
+    )
+    lines.append(
         f"{'pair (a - b)':<36}{'n':>5}{'pref_a':>8}{'pref_b':>8}{'none':>6}{'share_a':>9}"
-        f"{'95% Wilson':>18}{'sign_p':>10}{'p_holm':>10}"
+        f"{'95% CI':>18}{'people':>10}{'sign_p':>10}{'p_holm':>10}"
     )
     for p in results.preferences:
+        people = f"{p.participants_a}/{p.participants_b}/{p.participants_even}"
         lines.append(
             f"{f'{p.a} - {p.b}':<36}{p.n:>5}{p.prefer_a:>8}{p.prefer_b:>8}{p.ties:>6}"
-            f"{p.share_a:>9.3f}{f'[{p.share_low:.3f}, {p.share_high:.3f}]':>18}"
+            f"{p.share_a:>9.3f}{f'[{p.share_low:.3f}, {p.share_high:.3f}]':>18}{people:>10}"
             f"{p.sign_p:>10.2e}{p.sign_p_holm:>10.2e}"
         )
     if results.strengths is not None:

@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 
 from evaluation.analysis import appropriateness as ap
-from tests.evaluation.analysis.formulas import holm, wilson
+from tests.evaluation.analysis.formulas import clustered_share, holm, sign_test_p
 
 CONDITIONS = ["truth", "rnn", "random"]
 
@@ -35,23 +35,34 @@ def test_an_answer_is_scored_from_the_matched_side():
         ap.score_for("middle", 1)
 
 
-def test_each_conditions_figures_match_scipy_and_the_formulas():
-    answers = simulated(seed=2)
+def test_each_conditions_figures_are_over_participants_and_match_scipy_and_statsmodels():
+    answers = simulated(seed=2, per_condition=3)
+    answers = answers[: len(answers) - 2]  # the last participant answers less: unequal counts
     rows = ap.by_condition(answers, CONDITIONS)
-    z = stats.norm.ppf(0.975)
     for row in rows:
-        scores = np.array([a["score"] for a in answers if a["condition"] == row.condition])
-        assert row.n == len(scores) and row.mas == pytest.approx(scores.mean(), abs=1e-12)
-        low, high = stats.t.interval(0.95, len(scores) - 1, scores.mean(), stats.sem(scores))
+        mine = [a for a in answers if a["condition"] == row.condition]
+        scores = np.array([a["score"] for a in mine])
+        people = sorted({a["participant"] for a in mine})
+        own = np.array(
+            [np.mean([a["score"] for a in mine if a["participant"] == p]) for p in people]
+        )
+        assert row.n == len(scores) and row.n_participants == len(people)
+        assert row.mas == pytest.approx(own.mean(), abs=1e-12)
+        low, high = stats.t.interval(0.95, len(own) - 1, own.mean(), stats.sem(own))
         assert (row.mas_low, row.mas_high) == pytest.approx((low, high), abs=1e-9)
         matched, mismatched = int((scores > 0).sum()), int((scores < 0).sum())
         assert (row.prefer_matched, row.prefer_mismatched) == (matched, mismatched)
         assert row.ties == int((scores == 0).sum())
-        assert (row.share_low, row.share_high) == pytest.approx(
-            wilson(matched, matched + mismatched, z), abs=1e-9
+        share, share_low, share_high = clustered_share(
+            [(a["participant"], a["score"] > 0) for a in mine if a["score"]]
         )
-        expected = stats.binomtest(matched, matched + mismatched, 0.5, alternative="two-sided")
-        assert row.binomial_p == pytest.approx(expected.pvalue, abs=1e-12)
+        assert row.share_matched == pytest.approx(share, abs=1e-12)
+        assert (row.share_low, row.share_high) == pytest.approx((share_low, share_high), abs=1e-9)
+        nets = [sum(np.sign(a["score"]) for a in mine if a["participant"] == p) for p in people]
+        up, down = sum(n > 0 for n in nets), sum(n < 0 for n in nets)
+        assert (row.participants_matched, row.participants_mismatched) == (up, down)
+        assert row.participants_even == len(people) - up - down
+        assert row.binomial_p == pytest.approx(sign_test_p(up, up + down), abs=1e-12)
     assert [r.binomial_p_holm for r in rows] == pytest.approx(
         holm([r.binomial_p for r in rows]), abs=1e-12
     )

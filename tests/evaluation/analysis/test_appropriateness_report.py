@@ -13,7 +13,7 @@ from evaluation.analysis.appropriateness_report import (
     format_text,
     to_dict,
 )
-from tests.evaluation.analysis.formulas import holm, wilson
+from tests.evaluation.analysis.formulas import clustered_share, holm, sign_test_p
 from tests.evaluation.analysis.test_plots import svg_text
 
 PREFERENCE = {"truth": 0.85, "rnn": 0.7, "random": 0.5}
@@ -38,24 +38,27 @@ def test_the_rows_score_each_answer_from_the_matched_side(rows):
         assert row["score"] == (row["answer"] if row["matched_side"] == "left" else -row["answer"])
 
 
-def test_each_conditions_mas_share_and_test_match_scipy_and_the_formulas(rows, results):
-    z = stats.norm.ppf(0.975)
+def test_each_conditions_mas_share_and_test_are_over_participants(rows, results):
     assert [c.condition for c in results.by_condition] == CONDITIONS
     for c in results.by_condition:
-        scores = np.array([r["score"] for r in rows if r["condition"] == c.condition], float)
-        assert c.n == len(scores) and c.mas == pytest.approx(scores.mean(), abs=1e-12)
-        interval = stats.t.interval(0.95, len(scores) - 1, scores.mean(), stats.sem(scores))
+        mine = [r for r in rows if r["condition"] == c.condition]
+        scores = np.array([r["score"] for r in mine], float)
+        people = sorted({r["participant"] for r in mine})
+        own = [np.mean([r["score"] for r in mine if r["participant"] == p]) for p in people]
+        assert c.n == len(scores) and c.mas == pytest.approx(np.mean(own), abs=1e-12)
+        interval = stats.t.interval(0.95, len(own) - 1, np.mean(own), stats.sem(own))
         assert (c.mas_low, c.mas_high) == pytest.approx(interval, abs=1e-9)
         matched, mismatched = int((scores > 0).sum()), int((scores < 0).sum())
         assert (c.prefer_matched, c.prefer_mismatched, c.ties) == (
             matched, mismatched, len(scores) - matched - mismatched,
         )  # fmt: skip
-        assert (c.share_low, c.share_high) == pytest.approx(
-            wilson(matched, matched + mismatched, z), abs=1e-9
+        _, low, high = clustered_share(
+            [(r["participant"], r["score"] > 0) for r in mine if r["score"]]
         )
-        assert c.binomial_p == pytest.approx(
-            stats.binomtest(matched, matched + mismatched).pvalue, abs=1e-12
-        )
+        assert (c.share_low, c.share_high) == pytest.approx((low, high), abs=1e-9)
+        nets = [sum(np.sign(r["score"]) for r in mine if r["participant"] == p) for p in people]
+        up, down = sum(n > 0 for n in nets), sum(n < 0 for n in nets)
+        assert c.binomial_p == pytest.approx(sign_test_p(up, up + down), abs=1e-12)
     assert [c.binomial_p_holm for c in results.by_condition] == pytest.approx(
         holm([c.binomial_p for c in results.by_condition]), abs=1e-12
     )

@@ -7,10 +7,9 @@ from itertools import combinations
 
 import numpy as np
 import pytest
-from scipy import stats
 
 from evaluation.analysis import pairwise
-from tests.evaluation.analysis.formulas import holm, wilson
+from tests.evaluation.analysis.formulas import clustered_share, holm, sign_test_p
 
 CONDITIONS = ["truth", "rnn", "random", "encdec"]
 TRUE_STRENGTHS = {"truth": 1.0, "rnn": 0.35, "random": -0.1, "encdec": -1.25}
@@ -43,18 +42,20 @@ def test_an_answer_is_read_for_either_side():
         pairwise.answer_for("x", "y", 1, "z")
 
 
-def test_each_pairs_share_interval_and_sign_test_match_their_formulas():
+def test_each_pairs_share_interval_and_sign_test_are_over_participants():
     answers = simulated(12, 12, seed=3)
     rows = pairwise.preferences(answers, CONDITIONS)
     assert [(r.a, r.b) for r in rows] == list(combinations(CONDITIONS, 2))
-    z = stats.norm.ppf(0.975)
     expected_p = []
     for row in rows:
-        counted = Counter()
+        counted, nets, outcomes = Counter(), {}, []
         for answer in answers:
             if {answer["left"], answer["right"]} == {row.a, row.b}:
                 value = answer["answer"] if answer["left"] == row.a else -answer["answer"]
                 counted["a" if value > 0 else "b" if value < 0 else "tie"] += 1
+                nets[answer["participant"]] = nets.get(answer["participant"], 0) + np.sign(value)
+                if value:
+                    outcomes.append((answer["participant"], value > 0))
         assert (row.prefer_a, row.prefer_b, row.ties) == (
             counted["a"],
             counted["b"],
@@ -62,13 +63,18 @@ def test_each_pairs_share_interval_and_sign_test_match_their_formulas():
         )
         decided = row.prefer_a + row.prefer_b
         assert row.n == decided + row.ties
-        assert row.share_a == pytest.approx(row.prefer_a / decided, abs=1e-12)
-        low, high = wilson(row.prefer_a, decided, z)
+        share, low, high = clustered_share(outcomes)
+        assert row.share_a == pytest.approx(share, abs=1e-12)
         assert (row.share_low, row.share_high) == pytest.approx((low, high), abs=1e-9)
-        # two-sided exact binomial p: the probability of outcomes no likelier than the one seen
-        pmf = stats.binom.pmf(np.arange(decided + 1), decided, 0.5)
-        p = float(pmf[pmf <= pmf[row.prefer_a] * (1 + 1e-7)].sum())
-        assert row.sign_p == pytest.approx(min(p, 1.0), abs=1e-9)
+        # the sign test counts participants: each one's net preference, those at 0 dropped
+        for_a, for_b = sum(n > 0 for n in nets.values()), sum(n < 0 for n in nets.values())
+        assert (row.n_participants, row.participants_a, row.participants_b) == (
+            len(nets),
+            for_a,
+            for_b,
+        )
+        assert row.participants_even == len(nets) - for_a - for_b
+        assert row.sign_p == pytest.approx(sign_test_p(for_a, for_a + for_b), abs=1e-9)
         expected_p.append(row.sign_p)
     assert [r.sign_p_holm for r in rows] == pytest.approx(holm(expected_p), abs=1e-12)
 

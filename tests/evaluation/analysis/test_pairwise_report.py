@@ -8,12 +8,11 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from scipy import stats
 
 from evaluation.analysis import pairwise, simulation
 from evaluation.analysis.pairwise_report import build_pairwise_report, format_text, to_dict
 from evaluation.analysis.population import Population
-from tests.evaluation.analysis.formulas import holm, wilson
+from tests.evaluation.analysis.formulas import clustered_share, holm, sign_test_p
 from tests.evaluation.analysis.test_plots import svg_text
 
 STRENGTHS = {"truth": 1.0, "rnn": 0.35, "random": -0.1, "encdec": -1.25}
@@ -53,7 +52,6 @@ def logit_strengths(rows, conditions) -> list[float]:
 
 
 def test_the_win_matrix_and_each_pairs_test_match_the_answers_and_the_formulas(rows, results):
-    z = stats.norm.ppf(0.975)
     expected_p = []
     for pair in results.preferences:
         counted = Counter()
@@ -71,12 +69,17 @@ def test_the_win_matrix_and_each_pairs_test_match_the_answers_and_the_formulas(r
         assert results.win_share[i][j] == pytest.approx(counted["a"] / decided, abs=1e-12)
         assert results.win_share[j][i] == pytest.approx(counted["b"] / decided, abs=1e-12)
         assert results.win_counts[i][j] == results.win_counts[j][i] == decided
-        assert (pair.share_low, pair.share_high) == pytest.approx(
-            wilson(counted["a"], decided, z), abs=1e-9
-        )
-        assert pair.sign_p == pytest.approx(
-            stats.binomtest(counted["a"], decided).pvalue, abs=1e-12
-        )
+        outcomes, nets = [], {}
+        for row in rows:
+            if {row["left"], row["right"]} == {pair.a, pair.b} and row["answer"]:
+                for_a = (row["answer"] > 0) == (row["left"] == pair.a)
+                outcomes.append((row["participant"], for_a))
+                nets[row["participant"]] = nets.get(row["participant"], 0) + (1 if for_a else -1)
+        _, low, high = clustered_share(outcomes)
+        assert (pair.share_low, pair.share_high) == pytest.approx((low, high), abs=1e-9)
+        up, down = sum(n > 0 for n in nets.values()), sum(n < 0 for n in nets.values())
+        assert (pair.participants_a, pair.participants_b) == (up, down)
+        assert pair.sign_p == pytest.approx(sign_test_p(up, up + down), abs=1e-12)
         expected_p.append(pair.sign_p)
     assert [p.sign_p_holm for p in results.preferences] == pytest.approx(
         holm(expected_p), abs=1e-12
