@@ -9,9 +9,11 @@ participants' own means with its t-based 95 % interval, every pair of conditions
 tests over those means with Holm's correction, and the condition model. The conditions come in
 the experiment's order.
 
-No screening applies: the study's rule and BS.1534-3's (a reference below 90, an anchor above
-90 on more than 15 % of the items) are rules for 0-100 scores against a hidden reference, and the
-survey shows this design no attention check. The report says so instead of screening.
+No score-based screening applies: the study's rule and BS.1534-3's (a reference below 90, an
+anchor above 90 on more than 15 % of the items) are rules for 0-100 scores against a hidden
+reference. Attention checks do apply, as to every design: the report's notices say what they
+found, and who failed is left out when the experiment excludes attention failures
+(:func:`evaluation.results.downloads.report`).
 """
 
 from collections.abc import Hashable, Mapping, Sequence
@@ -29,8 +31,10 @@ from evaluation.analysis.report import (
 
 CATEGORIES = {5: "Excellent", 4: "Good", 3: "Fair", 2: "Poor", 1: "Bad"}
 SCREENING_NOTE = (
-    "No screening: the study's rule and BS.1534-3's reference and anchor rules are for 0-100 "
-    "scores, not for five categories, and this design shows no attention check."
+    "No score rule: the study's rule and BS.1534-3's reference and anchor rules are for 0-100 "
+    "scores, not for five categories. The experiment's attention checks do apply to this "
+    "design: the notices above say what they found, and who failed is left out when the "
+    "experiment excludes attention failures."
 )
 
 

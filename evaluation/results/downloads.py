@@ -115,7 +115,7 @@ def _rating_export(experiment: Experiment, fmt: str, population: Population) -> 
     if fmt == "csv":
         return exports.to_csv(records), "text/csv; charset=utf-8"
     if fmt == "json":
-        meta = _meta(experiment, population) | {"screening": settings.describe()}
+        meta = _meta(experiment, population, rows) | {"screening": settings.describe()}
         return exports.to_json(records, meta), "application/json"
     return exports.to_mushra_csv(rows), "text/csv; charset=utf-8"
 
@@ -132,7 +132,7 @@ def _pair_export(experiment: Experiment, fmt: str, population: Population) -> tu
             exports.pair_records(rows, columns), columns
         ), "text/csv; charset=utf-8"
     if fmt == "json":
-        meta = _meta(experiment, population) | {"screening": []}
+        meta = _meta(experiment, population, rows) | {"screening": []}
         records = exports.pair_records(rows, columns)
         return exports.to_json(records, meta, key="answers"), "application/json"
     roles = dict(experiment.shown_conditions().values_list("name", "role"))
@@ -140,8 +140,14 @@ def _pair_export(experiment: Experiment, fmt: str, population: Population) -> tu
     return text, "text/csv; charset=utf-8"
 
 
-def _meta(experiment: Experiment, population: Population) -> dict:
+def _meta(experiment: Experiment, population: Population, rows: list[dict]) -> dict:
+    """The JSON export's ``experiment``: its definition, and counts of the participants the
+    export holds (``participants``, ``completed``), not of everyone enrolled (``enrolled``)."""
+    exported = {row["participant"]: row["completed"] for row in rows}
     return experiment.to_dict() | {
+        "participants": len(exported),
+        "completed": sum(bool(done) for done in exported.values()),
+        "enrolled": experiment.participants.count(),
         "population": population.describe(),
         "population_switches": population.to_dict(),
         "simulated_included": population.simulated,
@@ -271,20 +277,34 @@ def population_of(options: dict) -> Population:
 
 
 def left_out(experiment: Experiment, population: Population) -> str:
-    """Who has rated something and is outside ``population``, in words ("" for no one)."""
+    """Who has rated something and is outside ``population``, in words ("" for no one), each
+    group with the switches that would bring it in: a simulated participant still taking the
+    survey needs both, and a switch already on is never named."""
     outside = (
         experiment.participants.filter(responses__isnull=False)
         .exclude(pk__in=experiment.participants_in(population))
         .distinct()
     )
-    n_simulated = outside.filter(simulated=True).count()
-    n_in_progress = outside.filter(simulated=False).count()  # people who have not finished
-    parts = []
-    if n_in_progress:
-        parts.append(
-            f"{n_in_progress} {'person' if n_in_progress == 1 else 'people'} still taking the "
-            "survey (switch: in_progress)"
+    groups = {}
+    for simulated, completed in outside.values_list("simulated", "completed_at"):
+        switches = tuple(
+            name
+            for name, needed in (
+                ("simulated", simulated and not population.simulated),
+                ("in_progress", completed is None and not population.in_progress),
+            )
+            if needed
         )
-    if n_simulated:
-        parts.append(f"{n_simulated} simulated participants (switch: simulated)")
+        groups[switches] = groups.get(switches, 0) + 1
+    parts = []
+    for switches, what in (
+        (("in_progress",), "{n} {people} still taking the survey"),
+        (("simulated",), "{n} simulated participants"),
+        (("simulated", "in_progress"), "{n} simulated participants still taking the survey"),
+    ):
+        n = groups.get(switches, 0)
+        if n:
+            text = what.format(n=n, people="person" if n == 1 else "people")
+            label = "switch" if len(switches) == 1 else "switches"
+            parts.append(f"{text} ({label}: {' and '.join(switches)})")
     return "; ".join(parts)

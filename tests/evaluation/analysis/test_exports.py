@@ -4,6 +4,8 @@ the exported CSV alone with SciPy."""
 import csv
 import io
 import json
+import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -67,17 +69,17 @@ def assert_matches(rows: list[dict], report) -> None:
         expected = stats.ttest_rel(a, b)
         assert pair.paired_t == pytest.approx(expected.statistic, abs=TOLERANCE)
         assert pair.paired_p == pytest.approx(expected.pvalue, abs=TOLERANCE)
-        # The rank test on exact values: every participant rated each condition on the same
-        # phrases, so the difference of their integer score sums is the difference of means
-        # times the phrase count, exactly (float means would break its ties).
-        sums = {
-            (c, p): sum(
-                int(r["score"]) for r in rows if (r["condition"], r["participant"]) == (c, p)
-            )
-            for c in (pair.a, pair.b)
-            for p in people
-        }
-        exact = [sums[pair.a, p] - sums[pair.b, p] for p in people]
+        # The rank test on exact values: each participant's mean difference as a fraction of
+        # integer score sums, scaled to integers by a common denominator (float means would
+        # break its ties).
+        own = {}
+        for r in rows:
+            if r["condition"] in (pair.a, pair.b):
+                total, count = own.get((r["condition"], r["participant"]), (0, 0))
+                own[r["condition"], r["participant"]] = (total + int(r["score"]), count + 1)
+        differences = [Fraction(*own[pair.a, p]) - Fraction(*own[pair.b, p]) for p in people]
+        common = math.lcm(*(d.denominator for d in differences))
+        exact = [int(d * common) for d in differences]
         assert pair.wilcoxon_p == pytest.approx(stats.wilcoxon(exact).pvalue, abs=TOLERANCE)
 
 
@@ -167,6 +169,10 @@ def test_the_report_and_every_export_cover_the_same_participants(mixed, populati
     data = json.loads(downloads.export(mixed, "json", population).text)
     assert [r["participant"] for r in data["ratings"]] == [r["participant"] for r in rows]
     assert data["experiment"]["population"] == population.describe()
+    # The counts are of the participants exported, not of everyone enrolled (6 + 2 + 1).
+    assert data["experiment"]["participants"] == expected
+    assert data["experiment"]["completed"] == expected - population.in_progress
+    assert data["experiment"]["enrolled"] == 9
     mushra = read_csv(downloads.export(mixed, "mushra", population).text)
     assert [(r["session_uuid"], r["rating_score"]) for r in mushra] == [
         (r["participant"], r["score"]) for r in rows
@@ -174,6 +180,30 @@ def test_the_report_and_every_export_cover_the_same_participants(mixed, populati
     left_out = (not population.simulated, not population.in_progress)
     assert ("2 simulated participants" in report.left_out) == left_out[0]
     assert ("1 person still taking the survey" in report.left_out) == left_out[1]
+
+
+@pytest.mark.parametrize(
+    "population, expected",
+    [
+        (
+            Population(),
+            "1 simulated participants still taking the survey (switches: simulated and in_progress)",
+        ),
+        (Population(simulated=True), "1 person still taking the survey (switch: in_progress)"),
+        (Population(in_progress=True), "1 simulated participants (switch: simulated)"),
+    ],
+    ids=["default", "with-simulated", "with-in-progress"],
+)
+def test_the_left_out_line_names_the_switches_that_bring_each_one_in(
+    client, finished, population, expected
+):
+    finish_participants(
+        client, finished, 1, seed=9, pages=1,
+        ids=lambda i: {"prolific_pid": "HALFWAY", "study_id": "STUDY", "session_id": "H"},
+    )  # fmt: skip
+    Participant.objects.filter(prolific_pid="HALFWAY").update(simulated=True)
+    assert downloads.left_out(finished, population) == expected
+    assert downloads.left_out(finished, Population(simulated=True, in_progress=True)) == ""
 
 
 def test_the_json_export_holds_the_same_ratings(finished):

@@ -18,11 +18,13 @@ DESIGNS = ["pairwise", "appropriateness", "acr"]
 SHOWS = {
     "pairwise": ["Pairs of conditions", "ground_truth − rnn", "Bradley-Terry strengths",
                  "Win rate per pair of conditions: computed over 8 participants, 48 answers"],
-    "appropriateness": ["Per condition", "MAS [95 % CI]", "share preferring matched",
+    "appropriateness": ["Per condition", "MAS [95 % CI over participants]", "share preferring matched",
+                        "sign test p (participants)",
                         "Mean appropriateness score per condition: computed over 8 participants"],
     "acr": ["MOS (mean)", "Design:</strong> single stimulus (ACR)",
             "Mean opinion score per condition: computed over 8 participants, 192 ratings",
-            "No screening: the study&#x27;s rule and BS.1534-3"],
+            "No score rule: the study&#x27;s rule and BS.1534-3",
+            "attention checks do apply to this design"],
 }  # fmt: skip
 
 
