@@ -1,6 +1,8 @@
 """Benchmark: encoder settings for the stimuli, timed and checked for quality against lossless.
 
     python -m bench.bench_encode [--repeats 2] [--quick]
+    python -m bench.bench_encode --cbr [--repeats 1]
+
 
 Renders the render benchmark's 9-second clip (225 frames, 480 px) once into memory, in the
 layout the renderer hands the encoders (RGBA, bottom row first), writes it losslessly (FFV1) as
@@ -11,6 +13,10 @@ and PSNR against the reference (ffmpeg's ssim and psnr filters, both sides in yu
 current default of each codec is the baseline; the choice printed at the end is the candidate
 with the fewest CPU seconds whose SSIM is at least the baseline's (less 0.0005) and whose file is
 at most 5 % larger. ``docs/encoding.md`` keeps the table and the choice.
+
+``--cbr`` compares the stimuli's constant bitrate with filler (the blinding) at several bits per
+pixel against CRF 20, each row with its size less the filler NAL units
+(:func:`renderer.media_sizes.mp4_payload_sizes`): the table of encoding.md's "Constant bitrate".
 """
 
 import argparse
@@ -29,6 +35,7 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 import numpy as np  # noqa: E402
 
 from bench.bench_render import FPS, SECONDS, test_motion  # noqa: E402
+from renderer import media_sizes  # noqa: E402
 from renderer.render import HeadRenderer, RenderSettings  # noqa: E402
 from renderer.video import REFERENCE_FORMAT, EncodeSettings, VideoWriter, ffmpeg_exe  # noqa: E402
 
@@ -135,6 +142,19 @@ def quality(path: Path, reference: Path) -> tuple[float, float]:
     return float(ssim.group(1)), float(psnr.group(1))
 
 
+# Bits per pixel of each frame that --cbr compares (EncodeSettings.h264_cbr_bits_per_pixel).
+CBR_BITS_PER_PIXEL = (0.10, 0.15, 0.20, 0.30)
+
+
+def cbr_candidates() -> list[tuple[str, str, EncodeSettings]]:
+    """(format, label, settings): CRF 20 (the baseline), then each constant bitrate."""
+    out = [("mp4", "baseline veryfast crf20", BASELINE)]
+    for bits in CBR_BITS_PER_PIXEL:
+        settings = replace(BASELINE, h264_cbr_bits_per_pixel=bits)
+        out.append(("mp4", f"cbr {bits:.2f} bit/px", settings))
+    return out
+
+
 def choose(results: list[Result], fmt: str) -> Result:
     """The candidate with the fewest CPU seconds at the baseline's quality and size."""
     rows = [r for r in results if r.fmt == fmt]
@@ -151,6 +171,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2, help="encodes per candidate (median)")
     parser.add_argument("--quick", action="store_true", help="a smaller grid of candidates")
+    parser.add_argument(
+        "--cbr", action="store_true", help="constant bitrates with filler against CRF 20 instead"
+    )
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
@@ -160,7 +183,8 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         reference = Path(tmp) / f"reference.{REFERENCE_FORMAT}"
         encode(frames, REFERENCE_FORMAT, reference, BASELINE)
-        for index, (fmt, label, settings) in enumerate(candidates(args.quick)):
+        grid = cbr_candidates() if args.cbr else candidates(args.quick)
+        for index, (fmt, label, settings) in enumerate(grid):
             path = Path(tmp) / f"c{index}.{fmt}"
             timings = [encode(frames, fmt, path, settings) for _ in range(args.repeats)]
             ssim, psnr = quality(path, reference)
@@ -175,11 +199,15 @@ def main():
                 psnr_db=psnr,
             )
             results.append(row)
+            payload = sum(media_sizes.mp4_payload_sizes(path)) / 1024 if fmt == "mp4" else None
             print(
                 f"{fmt:4s} {label:42s} {row.wall_s:5.2f} s  cpu {row.cpu_s:5.2f} s  "
-                f"{row.size_kb:6.0f} KiB  SSIM {row.ssim:.5f}  PSNR {row.psnr_db:5.2f} dB",
+                f"{row.size_kb:6.0f} KiB  SSIM {row.ssim:.5f}  PSNR {row.psnr_db:5.2f} dB"
+                + (f"  without filler {payload:6.0f} KiB" if payload is not None else ""),
                 flush=True,
             )
+    if args.cbr:
+        return
     print(
         f"\n{SECONDS}-s clip, {n_frames} frames, 480 px, {os.cpu_count()} CPUs, median of "
         f"{args.repeats}; chosen: fewest CPU s with SSIM >= baseline - {SSIM_SLACK} "
