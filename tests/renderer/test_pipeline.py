@@ -39,12 +39,36 @@ def decode_rgb(path, size_px: int) -> np.ndarray:
 
 
 def ffmpeg_children() -> list[int]:
-    """Process ids of this process's children that are ffmpeg (zombies included)."""
-    pids = []
-    for task in os.listdir("/proc/self/task"):
-        with open(f"/proc/self/task/{task}/children") as children:
-            pids += [int(pid) for pid in children.read().split()]
-    return [pid for pid in pids if "ffmpeg" in open(f"/proc/{pid}/cmdline").read()]
+    """Process ids of this process's children that are ffmpeg (zombies included).
+
+    Read from every process's ``stat`` (its parent's process id), not from each thread's
+    ``/proc/self/task/<tid>/children``: a thread that ends between the listing and the read
+    raised FileNotFoundError (CI, 2026-12-25), and a process reaped meanwhile is skipped here."""
+    me, found = os.getpid(), []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as stat:
+                parent = int(stat.read().rsplit(")", 1)[1].split()[1])  # after "(comm) state"
+            if parent != me:
+                continue
+            with open(f"/proc/{entry}/cmdline", "rb") as cmdline:
+                command = cmdline.read()
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        # A zombie's cmdline is empty: the name in stat says what it was.
+        if b"ffmpeg" in command or (not command and _comm(entry).startswith("ffmpeg")):
+            found.append(int(entry))
+    return sorted(found)
+
+
+def _comm(pid: str) -> str:
+    try:
+        with open(f"/proc/{pid}/comm") as comm:
+            return comm.read().strip()
+    except FileNotFoundError:
+        return ""
 
 
 def writer_threads() -> list[threading.Thread]:

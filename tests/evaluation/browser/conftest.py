@@ -99,6 +99,21 @@ def real_time(settings):
     settings.SURVEY_VIEWING_CLOCK_SCALE = 1.0
 
 
+# The viewing clock's scale in the tests that a page reported at once is refused. At real time the
+# server's bound is the clips' length (1 s on a single-stimulus page, 2 s on a pair page), which a
+# loaded machine's page load and sequential report posts can outlast, and the page is then rightly
+# accepted (CI, 2026-12-25: two of four such tests). At a tenth, ten real seconds of latency count
+# as one: the scripts' browser account is stretched by the same factor (SLOW_CLOCK's inverse).
+SLOW_CLOCK = 0.1
+
+
+@pytest.fixture
+def slow_clock(settings):
+    """The viewing clock at :data:`SLOW_CLOCK` times real time; returns the scale."""
+    settings.SURVEY_VIEWING_CLOCK_SCALE = SLOW_CLOCK
+    return SLOW_CLOCK
+
+
 @pytest.fixture
 def survey(transactional_db, clips, live_server):
     """An open 3-phrase experiment on the live server."""

@@ -160,8 +160,9 @@ def test_a_pair_answer_lost_on_the_way_shows_after_a_reload_and_is_delivered(
 
 
 # A script posts, for every clip of the page, a play's start and end with a consistent browser
-# account and (single stimulus) a rating, then submits with an answer: all at once.
-REPORT_AT_ONCE = """async () => {
+# account (1.1 viewing seconds a play at the clock's scale, the argument) and (single stimulus) a
+# rating, then submits with an answer: all at once.
+REPORT_AT_ONCE = """async (scale) => {
   const form = document.getElementById('rating-form');
   const token = form.elements.csrfmiddlewaretoken.value;
   let seq = 0, now = performance.timeOrigin + performance.now();
@@ -169,7 +170,7 @@ REPORT_AT_ONCE = """async () => {
     const post = (fields) => fetch(clip.dataset.reportUrl, {method: 'POST',
       body: new URLSearchParams({...fields, seq: ++seq, csrfmiddlewaretoken: token})});
     await post({event: 'start', play: 1, client_ms: now});
-    now += 1100;
+    now += 1100 / scale;
     await post({event: 'end', play: 1, client_ms: now, covered_s: 1.0});
     const radios = clip.querySelectorAll('input[type=radio]');
     if (radios.length) {
@@ -187,10 +188,10 @@ REPORT_AT_ONCE = """async () => {
 }"""
 
 
-def test_each_design_refuses_a_page_reported_at_once(page, live_server, designed, real_time):
+def test_each_design_refuses_a_page_reported_at_once(page, live_server, designed, slow_clock):
     open_survey(page, live_server, designed)
     consent_and_start(page)
     with page.expect_navigation():
-        page.evaluate(REPORT_AT_ONCE)
+        page.evaluate(REPORT_AT_ONCE, slow_clock)
     expect(page.get_by_role("alert")).to_contain_text("sooner after the page was shown")
     assert Response.objects.count() == PairAnswer.objects.count() == Rating.objects.count() == 0

@@ -114,7 +114,10 @@ def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
             expected.update({(position, x): v for x, v in last_values_on_screen(page).items()})
             page.get_by_role("button", name="Submit").click()  # goes on once the outbox is empty
     for page, network, person, expected in people:
-        expect(page.get_by_role("heading", name="Thank you!")).to_be_visible()
+        # The last Submit goes on once the outbox is empty: over this network its retries can
+        # take longer than expect's 5 s on a loaded machine (CI, 2026-12-25), so the wait is the
+        # context's, as every action's here.
+        expect(page.get_by_role("heading", name="Thank you!")).to_be_visible(timeout=30_000)
         assert stored_scores(person) == expected
         assert network.aborted > 0 and network.delayed > 0
         page.context.close()
@@ -168,14 +171,14 @@ def test_an_offline_spell_at_a_clips_end_loses_nothing(page, live_server, survey
 
 
 def test_a_page_reported_at_once_without_playback_is_still_refused(
-    page, live_server, survey, real_time
+    page, live_server, survey, slow_clock
 ):
     """A script in the page posts every report a whole page needs, with a consistent browser
     account, and submits at once: the server's bound refuses it."""
     open_survey(page, live_server, survey)
     consent_and_start_with_mouse(page)
     page.evaluate(
-        """async () => {
+        """async (scale) => {
              const form = document.getElementById('rating-form');
              const token = form.elements.csrfmiddlewaretoken.value;
              let seq = 0, now = performance.timeOrigin + performance.now();
@@ -183,14 +186,15 @@ def test_a_page_reported_at_once_without_playback_is_still_refused(
                const post = (fields) => fetch(clip.dataset.reportUrl, {method: 'POST',
                  body: new URLSearchParams({...fields, seq: ++seq, csrfmiddlewaretoken: token})});
                await post({event: 'start', play: 1, client_ms: now});
-               now += 1100;
+               now += 1100 / scale;
                await post({event: 'end', play: 1, client_ms: now, covered_s: 1.0});
                await post({event: 'slider', value: 70});
                form.elements['seq_' + clip.dataset.letter].value = seq;
              }
              form.querySelectorAll('input[type=range]').forEach((s) => { s.disabled = false; s.value = 70; });
              HTMLFormElement.prototype.submit.call(form);
-           }"""
+           }""",
+        slow_clock,
     )
     expect(page.get_by_role("alert")).to_contain_text("sooner after the page was shown")
     assert Response.objects.count() == 0
