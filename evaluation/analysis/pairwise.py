@@ -205,23 +205,38 @@ def bootstrap_strengths(
     if not people:
         raise NoFit("no answers to resample")
     per_person = np.array([by_participant[p] for p in people]).reshape(len(people), n * n)
-    rng = np.random.default_rng(seed)
-    drawn = np.zeros((n_resamples, len(people)))
-    for r in range(n_resamples):
-        chosen = rng.integers(0, len(people), len(people))
-        drawn[r] = np.bincount(chosen, minlength=len(people))
+    drawn = participant_resamples(len(people), n_resamples, seed)
     wins = (drawn @ per_person).reshape(n_resamples, n, n)  # (R, n, n): wins[r, i, j] i beat j
-    finite = _strongly_connected(wins)
+    finite = strongly_connected(wins)
     if not finite.any():
         raise NoFit("no resample of the participants had a finite fit")
     draws = _fit_counts(wins[finite])
+    return percentile_intervals(draws, list(index), confidence), int((~finite).sum())
+
+
+def participant_resamples(n_people: int, n_resamples: int, seed: int) -> np.ndarray:
+    """``(n_resamples, n_people)``: how often each participant is drawn in each resample of
+    ``n_people`` with replacement, seeded; a resample's data are this row times the per-person
+    counts (one matrix product for every resample). The ranking design's bootstrap shares it."""
+    rng = np.random.default_rng(seed)
+    drawn = np.zeros((n_resamples, n_people))
+    for r in range(n_resamples):
+        chosen = rng.integers(0, n_people, n_people)
+        drawn[r] = np.bincount(chosen, minlength=n_people)
+    return drawn
+
+
+def percentile_intervals(
+    draws: np.ndarray, labels: Sequence[Hashable], confidence: float = CONFIDENCE
+) -> dict[Hashable, Interval]:
+    """``{label: Interval}``: the equal-tailed percentile interval of each column of ``draws``
+    (resamples x labels)."""
     tail = (1 - confidence) / 2 * 100
     low, high = np.percentile(draws, [tail, 100 - tail], axis=0)
-    intervals = {c: Interval(float(low[i]), float(high[i])) for c, i in index.items()}
-    return intervals, int((~finite).sum())
+    return {c: Interval(float(low[i]), float(high[i])) for i, c in enumerate(labels)}
 
 
-def _strongly_connected(wins: np.ndarray) -> np.ndarray:
+def strongly_connected(wins: np.ndarray) -> np.ndarray:
     """For each (n, n) win-count matrix of ``wins`` (R, n, n), whether every condition reaches
     every other along "beat" edges (:func:`_connected_both_ways`, for a batch)."""
     n = wins.shape[-1]

@@ -13,6 +13,10 @@ preferences follow known Bradley-Terry strengths, and :func:`simulate_appropriat
 answers speech-appropriateness pages with a known chance, per condition, of preferring the
 matched clip. Their rows have the keys of :meth:`evaluation.models.Experiment.pair_rows` that the
 reports read, and ``simulated`` set: they are SIMULATED answers, never people's.
+:func:`simulate_rankings` ranks ranking pages by a Plackett-Luce model of known strengths, each
+simulated participant's strengths those plus a noise of their own (rows of ``participant``,
+``phrase``, ``condition``, ``rank``, ``position``, as :mod:`evaluation.analysis.ranking` reads
+them): SIMULATED rankings too.
 """
 
 import math
@@ -21,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evaluation.analysis import appropriateness, pairwise
+from evaluation.analysis import appropriateness, pairwise, ranking
 
 # In the order of the study's Table 5.2: ground truth > rnn > random-word rnn > encoder-decoder.
 DEFAULT_MEANS = {"ground_truth": 69.0, "rnn": 55.0, "random_rnn": 47.0, "encoder_decoder": 38.0}
@@ -193,3 +197,44 @@ def _pair_row(person: int, page: int, left: str, right: str, answer: int) -> dic
         "right": right,
         "answer": answer,
     }
+
+
+def simulate_rankings(
+    strengths: Mapping[str, float],
+    n_participants: int,
+    n_phrases: int,
+    seed: int,
+    participant_sd: float = 0.2,
+) -> list[dict]:
+    """SIMULATED rankings: each of ``n_participants`` ranks ``n_phrases`` pages drawn as the
+    survey draws them (:func:`evaluation.analysis.ranking.page_schedule`), every page's order
+    drawn from the Plackett-Luce model of the participant's own strengths, ``strengths``
+    (natural log scale) plus a normal noise of SD ``participant_sd`` per participant and
+    condition (people differ in taste). A Plackett-Luce order is the conditions sorted by
+    strength plus an independent standard Gumbel draw each, best first. One row per clip:
+    ``rank`` 1 the best, ``position`` its slot on the page (1-based)."""
+    rng = np.random.default_rng(seed)
+    conditions = list(strengths)
+    phrases = [f"phrase-{q:02d}" for q in range(1, n_phrases + 1)]
+    truth = np.array([strengths[c] for c in conditions])
+    rows = []
+    for person in range(n_participants):
+        own = truth + rng.normal(0.0, participant_sd, len(conditions))
+        pages = ranking.page_schedule(conditions, phrases, int(rng.integers(2**32)))
+        for phrase, slots in pages:
+            drawn = own + rng.gumbel(size=len(conditions))
+            rank_of = {conditions[i]: r for r, i in enumerate(np.argsort(-drawn), start=1)}
+            seconds = float(rng.uniform(3.0, 20.0))
+            for position, condition in enumerate(slots, start=1):
+                rows.append(
+                    {
+                        "participant": f"simulated-{person:03d}",
+                        "simulated": True,
+                        "phrase": phrase,
+                        "condition": condition,
+                        "rank": rank_of[condition],
+                        "position": position,
+                        "time_on_page_s": seconds,
+                    }
+                )
+    return rows
