@@ -4,7 +4,9 @@ The input is the rating rows of :meth:`evaluation.models.Experiment.rating_rows`
 exclusions the experiment's screening settings make (:func:`evaluation.analysis.report.exclusions`);
 for the designs that show two clips a page, the answer rows of
 :meth:`evaluation.models.Experiment.pair_rows`, one record per page with :data:`PAIR_COLUMNS`
-(speech appropriateness: :data:`APPROPRIATENESS_COLUMNS`).
+(speech appropriateness: :data:`APPROPRIATENESS_COLUMNS`). The ranking design's rows, one per
+clip of a page with its ``rank`` (1 the best) and ``position`` (its slot on the page), are one
+record each with :data:`RANKING_COLUMNS` (:func:`ranking_records`).
 
 **Spreadsheet safety.** A text field that starts with ``=``, ``+``, ``-`` or ``@`` (a Prolific id
 or a phrase key someone typed) would run as a formula when the CSV is opened in a spreadsheet, so
@@ -54,6 +56,11 @@ PAIR_COLUMNS = [
 APPROPRIATENESS_COLUMNS = [
     *PAIR_COLUMNS[: PAIR_COLUMNS.index("answer") + 1], "condition", "matched_side", "score",
     *PAIR_COLUMNS[PAIR_COLUMNS.index("answer") + 1 :],
+]  # fmt: skip
+RANKING_COLUMNS = [
+    "experiment", "participant", "simulated", "completed", "prolific_pid", "study_id", "session_id",
+    "phrase", "condition", "role", "position", "rank", "play_count", "seconds_played",
+    "time_on_page_s", "submitted_at", "attention_check",
 ]  # fmt: skip
 PAIRED_COMPARISON_COLUMNS = [
     "session_test_id", "participant_id", "trial_id", "choice_reference", "choice_non_reference",
@@ -105,6 +112,20 @@ def pair_records(rows: Sequence[Mapping], columns: Sequence[str] = PAIR_COLUMNS)
     (:data:`PAIR_COLUMNS` or :data:`APPROPRIATENESS_COLUMNS`). No screening rule applies to
     these designs, so there are no exclusion columns."""
     return [{column: row.get(column, "") for column in columns} for row in rows]
+
+
+def ranking_records(
+    rows: Sequence[Mapping], attention: Mapping[Hashable, str] | None = None
+) -> list[dict]:
+    """One record per ranked clip with :data:`RANKING_COLUMNS` (a page's ``k`` clips are ``k``
+    records sharing ``participant`` and ``phrase``); ``attention_check`` as in
+    :func:`long_records`. No screening rule applies to this design."""
+    records = []
+    for row in rows:
+        record = {column: row.get(column, "") for column in RANKING_COLUMNS}
+        record["attention_check"] = (attention or {}).get(row["participant"], "")
+        records.append(record)
+    return records
 
 
 def to_csv(records: Sequence[Mapping], columns: Sequence[str] = LONG_COLUMNS) -> str:

@@ -165,16 +165,23 @@ def interval_plot(
 ) -> str:  # fmt: skip
     """One point per label at its estimate with its interval ``[low, high]`` as an error bar
     (none where the interval is undefined), in the order given; ``line_at`` draws a dashed
-    reference line (0 for a score centred on "no difference")."""
+    reference line (0 for a score centred on "no difference"). A percentile bootstrap interval
+    need not hold its estimate (with few participants): such an interval is drawn where it is,
+    beside its point, not around it."""
     estimates = np.asarray(estimates, dtype=float)
     lows, highs = np.asarray(lows, dtype=float), np.asarray(highs, dtype=float)
     defined = np.isfinite(lows) & np.isfinite(highs)
-    below = np.where(defined, estimates - lows, 0.0)
-    above = np.where(defined, highs - estimates, 0.0)
+    around = defined & (lows <= estimates) & (estimates <= highs)
+    below = np.where(around, estimates - lows, 0.0)
+    above = np.where(around, highs - estimates, 0.0)
     figure = _figure(max(6.0, 1.0 * len(labels) + 3), 4.5)
     axes = figure.add_subplot()
     x = np.arange(len(labels))
     axes.errorbar(x, estimates, yerr=[below, above], fmt="s", capsize=5, color="tab:blue")
+    aside = defined & ~around
+    if aside.any():
+        middle, half = (lows[aside] + highs[aside]) / 2, (highs[aside] - lows[aside]) / 2
+        axes.errorbar(x[aside], middle, yerr=half, fmt="none", capsize=5, color="tab:blue")
     if line_at is not None:
         axes.axhline(line_at, color="grey", linestyle="--", linewidth=1)
     axes.set_xticks(x, [str(label) for label in labels], rotation=30, ha="right")

@@ -100,3 +100,12 @@ def test_the_pair_designs_figures_are_svg_with_their_caption_and_the_same_bytes_
         assert caption in svg_text(svg)
     assert "75%" in svg_text(heat_map) and "(n = 8)" in svg_text(heat_map)
     assert heat_map == plots.win_matrix_plot(["a", "b", "c"], share, counts, caption)
+
+
+def test_an_interval_beside_its_estimate_is_drawn_where_it_is():
+    # A percentile bootstrap interval need not hold its estimate; it is drawn, not refused.
+    svg = plots.interval_plot(
+        ["a", "b"], [0.5, 0.0], [0.6, -1.0], [0.9, 1.0], "caption", ylabel="strength",
+        title="Strengths",
+    )  # fmt: skip
+    assert "Strengths" in svg_text(svg)
