@@ -16,6 +16,8 @@ import sys
 import tempfile
 import time
 
+from evaluation import actions
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -36,7 +38,7 @@ def main(argv=None) -> int:
     from django.test import Client
     from django.test.utils import override_settings, setup_test_environment
 
-    from evaluation.models import Experiment, Participant, Phrase
+    from evaluation.models import Experiment, Phrase
 
     setup_test_environment()
     call_command("migrate", verbosity=0)
@@ -44,7 +46,7 @@ def main(argv=None) -> int:
         slug="bench", title="Bench", status="open", phrases_per_participant=1
     )
     Phrase.objects.create(experiment=experiment, key="p1", text="a phrase")
-    participant = Participant.enrol(experiment, {}, "bench")
+    participant = actions.enrol(experiment, {}, "bench")
     url = participant.get_absolute_url()
     client = Client()
 

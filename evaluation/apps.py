@@ -5,7 +5,7 @@ from django.apps import AppConfig
 
 class EvaluationConfig(AppConfig):
     name = "evaluation"
-    verbose_name = "Evaluation (MUSHRA-style survey)"
+    verbose_name = "Evaluation (head-motion surveys)"
     default_auto_field = "django.db.models.BigAutoField"
 
     def ready(self):

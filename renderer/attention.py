@@ -13,7 +13,6 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from renderer.clip import RenderedClip, render_clip
-from renderer.instructions import instruction
 from renderer.render import RenderSettings
 from renderer.video import FORMATS
 from synthesis.motion.maths import Motion
@@ -56,6 +55,12 @@ def text_overlay(text: str, size_px: int):
     return draw, box
 
 
+def instruction(instructed_score: int) -> str:
+    """A slider's check in words: the default words of :func:`render_attention_clip` (each study
+    design has its own: ``evaluation.designs``)."""
+    return f"Set this slider to {instructed_score}"
+
+
 def render_attention_clip(
     instructed_score: int,
     out_dir: Path,
@@ -65,10 +70,11 @@ def render_attention_clip(
     stem: str = "attention",
     formats=FORMATS,
     settings: RenderSettings | None = None,
-    design: str = "mushra",
+    words: str | None = None,
 ) -> RenderedClip:
-    """Render an attention check asking for ``instructed_score`` (0 to 100) to ``out_dir``, in
-    the words of ``design``'s pages (:func:`renderer.instructions.instruction`).
+    """Render an attention check asking for ``instructed_score`` (0 to 100) to ``out_dir``,
+    saying ``words`` (the instruction of its design's pages, which the caller knows; by default
+    a slider's, "Set this slider to 20").
 
     The files are those of :func:`render_clip` with a rest-pose poster (the same picture as every
     stimulus's). Raises ValueError for a score outside 0..100 or a duration under one frame.
@@ -78,7 +84,8 @@ def render_attention_clip(
     if duration_s * fps < 1:
         raise ValueError(f"duration_s must last at least one frame, got {duration_s}")
     settings = settings or RenderSettings()
-    draw, _ = text_overlay(instruction(instructed_score, design), settings.size_px)
+    words = words or instruction(instructed_score)
+    draw, _ = text_overlay(words, settings.size_px)
     return render_clip(
         nodding_motion(duration_s, fps),
         out_dir,

@@ -53,12 +53,6 @@ WATCH_S = 2.0  # how often the demo looks for a task worker that has died
 ADDRESS = os.environ.get("DEMO_ADDRESS", "127.0.0.1:8000")
 # Opt-in: DEMO_SIMULATED=20 adds 20 SIMULATED participants (once), so the report has data.
 SIMULATED_VARIABLE = "DEMO_SIMULATED"
-# The study's phrases and clips served again in these designs besides its MUSHRA experiment.
-DESIGNS = (
-    ("appropriateness", "speech appropriateness"),
-    ("pairwise", "pairwise preference"),
-    ("acr", "single stimulus"),
-)
 # As docs/deployment.md says: two workers for two cores, threads so that streaming
 # clips (each page preloads every clip) does not hold a whole worker.
 GUNICORN_ARGS = [
@@ -198,6 +192,16 @@ def _complete(experiment, definition) -> bool:
     return published == expected
 
 
+def other_designs() -> list[tuple[str, str]]:
+    """``(key, name)`` of every design the study's phrases and clips are served again in besides
+    its own (the default): those with mismatched clips to make first, their tasks the longest."""
+    from evaluation.designs import DEFAULT, DESIGNS
+
+    others = [design for key, design in DESIGNS.items() if key != DEFAULT]
+    others.sort(key=lambda design: not design.makes_mismatches)
+    return [(design.key, design.name) for design in others]
+
+
 def ensure_experiment(definition) -> str:
     """The study's experiment with every clip made; returns the participant link's path.
 
@@ -205,9 +209,7 @@ def ensure_experiment(definition) -> str:
     Otherwise it is made again by the tasks, keeping its participant link, unless it has
     responses: then it is kept as it is, with a warning (responses are never thrown away).
     """
-    from django.core.files.storage import default_storage
-    from django.db import transaction
-
+    from evaluation import actions
     from evaluation.models import Experiment
 
     stamp_path = STIMULI / "stamp.json"
@@ -222,13 +224,7 @@ def ensure_experiment(definition) -> str:
         if existing is not None:
             say("experiment: making it again (its stimuli changed or are incomplete; no responses)")
             code = existing.code
-            names = existing.media_names()
-            for job in existing.clip_jobs.all():
-                names += [*job.staged.values(), *([job.motion.name] if job.motion else [])]
-            with transaction.atomic():
-                existing.delete()
-            for name in names:
-                default_storage.delete(name)
+            actions.delete_experiment(existing)
         stamp_path.unlink(missing_ok=True)
         make_stimuli(definition, code)
         stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
@@ -314,8 +310,7 @@ def ensure_design(definition, design: str) -> tuple[str, bool]:
     (:func:`finish_design` opens it once they are done). Reused while the study's stamp is
     unchanged and it is ready; kept, with a warning, once it has responses. Returns the
     participant link's path and whether clips are still to be made."""
-    from django.core.files.storage import default_storage
-
+    from evaluation import actions
     from evaluation.clips import mismatches, readiness, study
     from evaluation.models import Experiment
 
@@ -333,20 +328,12 @@ def ensure_design(definition, design: str) -> tuple[str, bool]:
     else:
         started, code = time.monotonic(), existing.code if existing else None
         if existing is not None:
-            names = existing.media_names() + [
-                n
-                for job in existing.clip_jobs.all()
-                for n in [*job.staged.values(), job.motion.name]
-                if n
-            ]
-            existing.delete()
-            for name in names:
-                default_storage.delete(name)
+            actions.delete_experiment(existing)
         stamp_path.unlink(missing_ok=True)
         source = Experiment.objects.get(slug=definition.slug)
         copy = study.copy_experiment(source, slug=slug, design=design, code=code)
         stamp_path.write_text(json.dumps(definition.stamp, indent=2) + "\n")
-        if design == Experiment.Design.APPROPRIATENESS:
+        if copy.design_kind.makes_mismatches:
             added = mismatches.add_mismatches(copy)
             say(
                 f"{design}: {len(added.jobs)} mismatched clip tasks queued; the workers make them "
@@ -509,7 +496,7 @@ def main(argv=None) -> int:
     link = ensure_experiment(study)
     ensure_simulated(STUDY_SLUG, simulated)
     slugs, pending = [STUDY_SLUG], []
-    for design, label in DESIGNS:
+    for design, label in other_designs():
         path, making = ensure_design(study, design)
         slug = f"{STUDY_SLUG}-{design}"
         slugs.append(slug)

@@ -6,7 +6,7 @@ stores it. File paths are relative to the manifest's folder or absolute::
     {
       "slug": "my-experiment",           the experiment's name in URLs and commands (SLUG_PATTERN)
       "title": "Head Motion Survey",
-      "design": "mushra",                optional: one of DESIGNS (default "mushra")
+      "design": "pairwise",              optional: a design's key (default: the app's default)
       "instructions": "...",             optional
       "score_bands": "study",            optional: a scale of stimuli.scales (default "study")
       "slider_start": 50,                optional: where each slider starts, 0-100 (default 50)
@@ -33,14 +33,13 @@ exists, and ``write_manifest`` refuses to write what it would refuse; the import
 import json
 import os
 import re
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from stimuli.scales import SCALES
 
 ROLES = ("reference", "system", "anchor")
-# What a page asks (docs/designs.md); the app's Experiment.Design has the same values.
-DESIGNS = ("mushra", "pairwise", "appropriateness", "acr")
 MEDIA_KINDS = ("mp4", "webm", "poster")
 SLUG_PATTERN = re.compile(r"^[-a-zA-Z0-9_]{1,80}$")
 
@@ -82,13 +81,16 @@ class ManifestSpec:
     conditions: list[tuple[str, str]]  # (name, role) in the order given
     phrases: list[PhraseSpec] = field(default_factory=list)
     source: str = ""  # where the stimuli came from, for people reading the file (not stored)
-    design: str = "mushra"  # one of DESIGNS
+    # What a page asks: a key of the app's designs (evaluation.designs.DESIGNS, which the app
+    # passes to read_manifest to check it); "" for the app's default design.
+    design: str = ""
     # {twin condition: the condition it is the mismatched version of} (speech appropriateness)
     mismatched_of: dict[str, str] = field(default_factory=dict)
 
 
-def read_manifest(path: Path) -> ManifestSpec:
+def read_manifest(path: Path, designs: Collection[str] | None = None) -> ManifestSpec:
     """Parse and check the manifest at ``path``; relative file paths are taken from its folder.
+    ``designs`` are the design keys a manifest may name (the app's; None: any name).
 
     File paths in the result are absolute. Raises ManifestError listing every problem found
     (unreadable JSON is one problem).
@@ -100,7 +102,7 @@ def read_manifest(path: Path) -> ManifestSpec:
         raise ManifestError(str(path), [f"$: cannot read the manifest: {error}"]) from None
     except json.JSONDecodeError as error:
         raise ManifestError(str(path), [f"$: not valid JSON: {error}"]) from None
-    return _check(data, path)
+    return _check(data, path, designs)
 
 
 def write_manifest(path: Path, spec: ManifestSpec) -> Path:
@@ -148,8 +150,7 @@ def manifest_dict(spec: ManifestSpec, folder: Path) -> dict:
         }
 
     optional = {"completion_url": spec.completion_url, "source": spec.source}
-    if spec.design != "mushra":
-        optional["design"] = spec.design
+    optional["design"] = spec.design
 
     def condition(name: str, role: str) -> dict:
         twin_of = spec.mismatched_of.get(name)
@@ -168,9 +169,9 @@ def manifest_dict(spec: ManifestSpec, folder: Path) -> dict:
     }
 
 
-def _check(data, path: Path) -> ManifestSpec:
+def _check(data, path: Path, designs: Collection[str] | None = None) -> ManifestSpec:
     """The spec of the manifest ``data`` kept at ``path``; ManifestError lists every problem."""
-    checker = _Checker(path.parent)
+    checker = _Checker(path.parent, designs)
     spec = checker.manifest(data)
     if checker.problems:
         raise ManifestError(str(path), checker.problems)
@@ -178,8 +179,9 @@ def _check(data, path: Path) -> ManifestSpec:
 
 
 class _Checker:
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, designs: Collection[str] | None = None):
         self.folder = folder
+        self.designs = designs
         self.problems: list[str] = []
 
     def problem(self, where: str, message: str) -> None:
@@ -216,9 +218,9 @@ class _Checker:
         slug = self.typed(data, "slug", str, "", "")
         if slug and not SLUG_PATTERN.match(slug):
             self.problem("slug", f"use letters, digits, '-' and '_' only (1-80), got {slug!r}")
-        design = self.typed(data, "design", str, "", "mushra", required=False)
-        if design not in DESIGNS:
-            self.problem("design", f"must be one of {', '.join(DESIGNS)}, got {design!r}")
+        design = self.typed(data, "design", str, "", "", required=False)
+        if self.designs is not None and design and design not in self.designs:
+            self.problem("design", f"must be one of {', '.join(self.designs)}, got {design!r}")
         scale = self.typed(data, "score_bands", str, "", "study", required=False)
         if scale not in SCALES:
             self.problem("score_bands", f"must be one of {', '.join(SCALES)}, got {scale!r}")

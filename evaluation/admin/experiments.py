@@ -34,6 +34,7 @@ from evaluation.models import (
     Stimulus,
 )
 from evaluation.models.ownership import limit_to_visible
+from evaluation.results import downloads
 
 # How each model reaches its experiment, for the admins below and their foreign-key choices.
 EXPERIMENT_PATHS = {
@@ -106,6 +107,11 @@ class AttentionCheckInline(admin.TabularInline):
     fields = ["instructed_score", "token", "duration_s", "frame_count"]
     readonly_fields = fields
     can_delete = False
+
+    def has_add_permission(self, request, obj=None):
+        """A check is rendered or uploaded by the command (its clip, padded per phrase): a row
+        added here would have no fields to fill and save nothing."""
+        return False
 
 
 # Prolific replaces these placeholders in a study URL with the participant's ids (its docs,
@@ -236,19 +242,28 @@ class ExperimentAdmin(ClipTasksAdmin, ClipUploadAdmin, admin.ModelAdmin):
             obj.owner = request.user
         super().save_model(request, obj, form, change)
 
+    def get_fields(self, request, obj=None):
+        """An experiment's page shows the settings its design reads: no slider start, score
+        bands or screening rules where no page has a slider (evaluation.designs)."""
+        fields = list(super().get_fields(request, obj))
+        if obj is None:
+            return fields
+        return [name for name in fields if name not in obj.design_kind.unused_fields]
+
     @admin.display(description="results")
     def results(self, obj):
+        """The report, its file, and each export the experiment's design has."""
         if obj.pk is None:
             return "-"
-        return format_html(
-            '<a href="{}">Report</a> · <a href="{}">report file</a> · <a href="{}">ratings CSV</a>'
-            ' · <a href="{}">JSON</a> · <a href="{}">webMUSHRA mushra.csv</a>',
-            reverse("evaluation:report", args=[obj.slug]),
-            reverse("evaluation:report_file", args=[obj.slug]),
-            reverse("evaluation:export", args=[obj.slug, "csv"]),
-            reverse("evaluation:export", args=[obj.slug, "json"]),
-            reverse("evaluation:export", args=[obj.slug, "mushra"]),
-        )
+        links = [
+            (reverse("evaluation:report", args=[obj.slug]), "Report"),
+            (reverse("evaluation:report_file", args=[obj.slug]), "report file"),
+            *(
+                (reverse("evaluation:export", args=[obj.slug, fmt]), label)
+                for fmt, label in downloads.download_links(obj)
+            ),
+        ]
+        return format_html_join(" · ", '<a href="{}">{}</a>', links)
 
     @admin.display(description="ready to open")
     def ready(self, obj):

@@ -50,6 +50,7 @@ PAIR_COLUMNS = [
     "experiment", "participant", "simulated", "completed", "prolific_pid", "study_id", "session_id",
     "phrase", "position", "left", "right", "answer", "left_play_count", "left_seconds_played",
     "right_play_count", "right_seconds_played", "time_on_page_s", "submitted_at",
+    "attention_check",
 ]  # fmt: skip
 APPROPRIATENESS_COLUMNS = [
     *PAIR_COLUMNS[: PAIR_COLUMNS.index("answer") + 1], "condition", "matched_side", "score",
@@ -100,11 +101,22 @@ def long_records(
     return records
 
 
-def pair_records(rows: Sequence[Mapping], columns: Sequence[str] = PAIR_COLUMNS) -> list[dict]:
+def pair_records(
+    rows: Sequence[Mapping],
+    columns: Sequence[str] = PAIR_COLUMNS,
+    attention: Mapping[Hashable, str] | None = None,
+) -> list[dict]:
     """One record per answer of a design with two clips a page, with ``columns``
     (:data:`PAIR_COLUMNS` or :data:`APPROPRIATENESS_COLUMNS`). No screening rule applies to
-    these designs, so there are no exclusion columns."""
-    return [{column: row.get(column, "") for column in columns} for row in rows]
+    these designs, so there are no exclusion columns; ``attention_check`` is the participant's
+    attention checks in words, as in :func:`long_records`."""
+    records = []
+    for row in rows:
+        record = {column: row.get(column, "") for column in columns}
+        if "attention_check" in record:
+            record["attention_check"] = (attention or {}).get(row["participant"], "")
+        records.append(record)
+    return records
 
 
 def to_csv(records: Sequence[Mapping], columns: Sequence[str] = LONG_COLUMNS) -> str:
@@ -119,10 +131,15 @@ def to_json(records: Sequence[Mapping], meta: Mapping, key: str = "ratings") -> 
 
 
 def to_paired_comparison_csv(
-    rows: Sequence[Mapping], conditions: Sequence[Hashable], roles: Mapping[Hashable, str]
+    rows: Sequence[Mapping],
+    conditions: Sequence[Hashable],
+    roles: Mapping[Hashable, str],
+    attention: Mapping[Hashable, str] | None = None,
 ) -> str:
     """Pairwise answers in webMUSHRA's ``paired_comparison.csv`` layout (see the module
-    docstring); ``conditions`` in the experiment's order, ``roles`` ``{condition: role}``."""
+    docstring); ``conditions`` in the experiment's order, ``roles`` ``{condition: role}``;
+    ``attention`` as for :func:`long_records`, added to the comment of each of the
+    participant's rows (the layout has no column of its own for it)."""
     order = list(conditions)
 
     def reference_of(a, b):
@@ -138,6 +155,8 @@ def to_paired_comparison_csv(
             f"{PAIR_ANSWERS[row['answer']]} (answer {row['answer']}); "
             f"left {row['left']}, right {row['right']}"
         )
+        if checked := (attention or {}).get(row["participant"]):
+            comment += f"; attention check: {checked}"
         time_ms = "" if row["time_on_page_s"] is None else round(row["time_on_page_s"] * 1000)
         lines.append(
             [row["experiment"], row["participant"], row["phrase"], reference, other, answer,

@@ -30,6 +30,7 @@ from evaluation.analysis.report import (
 )
 
 CATEGORIES = {5: "Excellent", 4: "Good", 3: "Fair", 2: "Poor", 1: "Bad"}
+SCALE = "single stimulus, five categories: 5 Excellent, 4 Good, 3 Fair, 2 Poor, 1 Bad"
 SCREENING_NOTE = (
     "No score rule: the study's rule and BS.1534-3's reference and anchor rules are for 0-100 "
     "scores, not for five categories. The experiment's attention checks do apply to this "
@@ -57,7 +58,10 @@ def build_opinion_report(
         conditions=conditions,
     )
     drawn = _figures(rows, results) if figures and results.before is not None else []
-    return replace(results, design="acr", screening_notes=[SCREENING_NOTE], figures=drawn)
+    note = f"{SCALE}; the mean is the mean opinion score (MOS)"
+    return replace(
+        results, design="acr", design_note=note, screening_notes=[SCREENING_NOTE], figures=drawn
+    )
 
 
 def _figures(rows: Sequence[Mapping], results: ResultsReport) -> list[Figure]:

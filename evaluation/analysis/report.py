@@ -20,7 +20,6 @@ from evaluation.analysis.population import Population
 from evaluation.analysis.statistics import Ratings, Report, report, sample_caption
 
 MIN_PARTICIPANTS = 2
-ACR_SCALE = "single stimulus, five categories: 5 Excellent, 4 Good, 3 Fair, 2 Poor, 1 Bad"
 
 
 @dataclass(frozen=True)
@@ -181,6 +180,9 @@ class ResultsReport:
     population: str = ""  # who the report covers, in words (Population.describe)
     left_out: str = ""  # who rated but is outside the population, in words ("" for no one)
     design: str = "mushra"  # "acr": the same statistics over five categories (opinion_report)
+    # What the design is, in a line of the text report ("" for none): the single-stimulus one's
+    # scale (opinion_report), whose statistics are these over five categories.
+    design_note: str = ""
 
     @property
     def n_kept(self) -> int:
@@ -363,8 +365,8 @@ def head_lines(results) -> list[str]:
 def format_text(results: ResultsReport) -> str:
     """The report as plain text for a terminal (``manage.py report``)."""
     lines = head_lines(results)
-    if results.design == "acr":
-        lines.append(f"Design: {ACR_SCALE}; the mean is the mean opinion score (MOS)")
+    if results.design_note:
+        lines.append(f"Design: {results.design_note}")
     lines.append(f"Screening: {'; '.join(results.rules) or 'no rules switched on'}")
     lines += [f"  note: {note}" for note in results.screening_notes]
     for participant, reasons in results.excluded.items():

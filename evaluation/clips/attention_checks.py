@@ -118,7 +118,5 @@ def _span(low: float, high: float) -> str:
 
 
 def _check_score(experiment: Experiment, instructed_score: int) -> None:
-    from renderer.instructions import score_problem  # no OpenGL: the words only
-
-    if problem := score_problem(instructed_score, experiment.design):
+    if problem := experiment.design_kind.score_problem(instructed_score):
         raise ValueError(problem)

@@ -4,12 +4,11 @@ then its clips through the one storing path (:func:`evaluation.clips.store.store
 On any error nothing is stored, in the database or in media storage.
 """
 
-from django.core.files.storage import default_storage
-from django.db import transaction
-
+from evaluation import actions
 from evaluation.clips import store
 from evaluation.clips.store import ImportRefused
-from evaluation.models import Condition, Experiment, ordering
+from evaluation.designs import DEFAULT
+from evaluation.models import Experiment
 from stimuli.manifest import ManifestSpec
 
 
@@ -41,27 +40,26 @@ def _create(spec: ManifestSpec, *, open_now: bool, replace: bool) -> Experiment:
                 "(close it and import under a new slug)"
             )
         # Keep the participant link of the replaced experiment working.
-        code, old_files = existing.code, existing.media_names()
-        existing.delete()
-        transaction.on_commit(lambda: [default_storage.delete(name) for name in old_files])
-    experiment = Experiment.objects.create(
+        code = existing.code
+        actions.delete_experiment(existing)
+    return actions.create_experiment(
         slug=spec.slug,
-        code=code or ordering.new_token(),
-        title=spec.title,
-        design=spec.design,
-        instructions=spec.instructions,
-        scale=spec.scale,
-        slider_start=spec.slider_start,
-        phrases_per_participant=spec.phrases_per_participant,
-        completion_url=spec.completion_url,
+        code=code,
+        conditions=spec.conditions,
+        mismatched_of=spec.mismatched_of,  # a manifest's twins: their clips as made
         status=Experiment.Status.OPEN if open_now else Experiment.Status.DRAFT,
+        **spec_settings(spec),
     )
-    created = {
-        name: Condition.objects.create(experiment=experiment, name=name, role=role)
-        for name, role in spec.conditions
+
+
+def spec_settings(spec: ManifestSpec) -> dict:
+    """A manifest's settings as :func:`evaluation.actions.create_experiment` takes them."""
+    return {
+        "title": spec.title,
+        "design": spec.design or DEFAULT,
+        "instructions": spec.instructions,
+        "scale": spec.scale,
+        "slider_start": spec.slider_start,
+        "phrases_per_participant": spec.phrases_per_participant,
+        "completion_url": spec.completion_url,
     }
-    for twin, matched in spec.mismatched_of.items():
-        created[twin].matched = created[matched]
-        created[twin].mismatch = Condition.Mismatch.MOTION  # a manifest's twins: clips as made
-        created[twin].save(update_fields=["matched", "mismatch"])
-    return experiment

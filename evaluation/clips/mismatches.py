@@ -10,7 +10,7 @@ Two kinds of twin (``Condition.mismatch``), as GENEA's two ways of making a mism
   longest phrase takes an utterance of the corpus at least as long that is not one of the
   experiment's phrases (its words for a model, its recorded motion for the recording), stored as
   ``Phrase.mismatch_outside``. S's motion is S's matched clip's, so the survey never gives one
-  participant P and S in the same condition (:func:`evaluation.models.ordering.design_pages`).
+  participant P and S in the same condition (:mod:`evaluation.designs.appropriateness`).
 - **Mismatched speech** (``speech=True``): P's own matched motion over another phrase's speech,
   at most as long (the renderer pads it with silence, never cuts a word); the shortest phrase
   takes a shorter utterance's audio from the corpus.
@@ -41,6 +41,7 @@ from evaluation.clips.intake import (
     phrase_frames,
     save_file,
 )
+from evaluation.designs import DESIGNS
 from evaluation.models import ClipJob, Condition, ConditionMotion, Experiment, Phrase, ordering
 from stimuli import pipeline
 from synthesis import FPS, paths
@@ -144,10 +145,11 @@ def _check_kind(experiment: Experiment, kind: str, redraw: bool) -> None:
 
 def _compared(experiment: Experiment, kind: str) -> list[tuple[Condition, ConditionMotion]]:
     """The compared conditions with their motion sources; MismatchError for what forbids it."""
-    if experiment.design != Experiment.Design.APPROPRIATENESS:
+    if not experiment.design_kind.makes_mismatches:
+        which = " or ".join(repr(k) for k, d in DESIGNS.items() if d.makes_mismatches)
         raise MismatchError(
             f"experiment {experiment.slug!r} has the design {experiment.design!r}; mismatched "
-            "clips are for speech appropriateness (set its design to 'appropriateness' first)"
+            f"clips are for speech appropriateness (set its design to {which} first)"
         )
     if experiment.has_responses():
         raise MismatchError(

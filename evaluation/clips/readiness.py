@@ -14,6 +14,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 from evaluation.clips import rules
+from evaluation.designs import DEFAULT, DESIGNS
+from evaluation.designs.base import listing
 
 # A page labels its clips A to Z: the conditions, and one attention check on some pages.
 MAX_CLIPS_PER_PAGE = 26
@@ -42,7 +44,7 @@ class ExperimentFacts:
     reference_rule_on: bool = False  # a screening rule that reads the reference is switched on
     anchor_rule_on: bool = False  # BS.1534-3's anchor rule is switched on
     attention_checks: int = 0
-    design: str = "mushra"  # a value of Experiment.Design
+    design: str = DEFAULT  # a key of evaluation.designs.DESIGNS: its own rules apply
     # Speech appropriateness: {twin's name: the name of the condition it is the mismatch of}.
     twins: Mapping[str, str] = field(default_factory=dict)
     # Speech appropriateness: the keys of the phrases with no mismatch source drawn.
@@ -73,11 +75,7 @@ def problems(facts: ExperimentFacts) -> list[str]:
                 "No phrase has a clip of every condition yet, so nobody can enrol: wait for "
                 "the clips being made, or upload them."
             )
-    if facts.design == "appropriateness" and facts.conditions:
-        found += _mismatch_problems(facts)
-    compared = [name for name, _ in facts.conditions if name not in facts.twins]
-    if facts.design == "pairwise" and len(compared) == 1:
-        found.append("It has one condition; a pairwise page compares two: add another.")
+    found += DESIGNS[facts.design].readiness_problems(facts)
     names = [name for name, _ in facts.conditions]
     for key, clips in facts.phrases.items():
         found += _phrase_problems(key, clips, names)
@@ -101,34 +99,16 @@ def notes(facts: ExperimentFacts) -> list[str]:
     found = []
     if rendering:
         found.append(
-            f"{len(rendering)} phrase(s) ({_listing(rendering)}) are being prepared: they reach "
+            f"{len(rendering)} phrase(s) ({listing(rendering)}) are being prepared: they reach "
             "participants who enrol after all of their clips are published; participants "
             "enrolled before keep the pages they were drawn."
         )
     if stuck:
         found.append(
-            f"Phrase(s) {_listing(stuck)} lack a clip of some condition and no clip task is "
+            f"Phrase(s) {listing(stuck)} lack a clip of some condition and no clip task is "
             "making one: no participant gets them until their clips are stored (upload them, "
             "or retry their failed tasks on the clip tasks page)."
         )
-    return found
-
-
-def _mismatch_problems(facts: ExperimentFacts) -> list[str]:
-    """Speech appropriateness: a twin for every compared condition, a drawn mismatch source for
-    every phrase (each phrase's twin clips are checked with its other clips)."""
-    how = (
-        'add them with the action "Add mismatched clips" of the experiment list, or '
-        "manage.py add_mismatches SLUG"
-    )
-    if len(facts.phrases) == 1:
-        return ["It has one phrase; a mismatched clip takes another phrase's motion: add one."]
-    found = []
-    compared = [name for name, _ in facts.conditions if name not in facts.twins]
-    if lacking := [name for name in compared if name not in facts.twins.values()]:
-        found.append(f"Condition(s) {_listing(lacking)} have no mismatched twin yet: {how}.")
-    if facts.undrawn:
-        found.append(f"Phrase(s) {_listing(facts.undrawn)} have no mismatch source drawn: {how}.")
     return found
 
 
@@ -171,7 +151,7 @@ def _phrase_problems(key: str, clips: Mapping[str, ClipFacts], names: list[str])
     found = []
     missing = [name for name in names if name not in clips]
     if missing:
-        found.append(f"Phrase {key!r} has no clip for {_listing(missing)}.")
+        found.append(f"Phrase {key!r} has no clip for {listing(missing)}.")
     if not clips:
         return found
     if problem := rules.length_problem({n: clip.frame_count for n, clip in clips.items()}):
@@ -182,14 +162,9 @@ def _phrase_problems(key: str, clips: Mapping[str, ClipFacts], names: list[str])
         if with_it and len(with_it) != len(clips):
             without = [name for name in clips if name not in with_it]
             found.append(
-                f"In phrase {key!r} {_listing(with_it)} have {label}, {_listing(without)} not."
+                f"In phrase {key!r} {listing(with_it)} have {label}, {listing(without)} not."
             )
     return found
-
-
-def _listing(names: list[str]) -> str:
-    quoted = [repr(name) for name in names]
-    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " and " + quoted[-1]
 
 
 def facts_of(experiment) -> ExperimentFacts:

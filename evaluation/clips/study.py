@@ -8,6 +8,7 @@ from pathlib import Path
 from django.core.files.storage import default_storage
 from django.db import transaction
 
+from evaluation import actions
 from evaluation.clips import store
 from evaluation.clips.intake import JobError, copy_motion, local_copy, make_job, save_file
 from evaluation.clips.rules import SUFFIXES
@@ -25,9 +26,10 @@ def create_from_definition(definition, *, code: str | None = None) -> list[ClipJ
     """
     if Experiment.objects.filter(slug=definition.slug).exists():
         raise JobError(f"an experiment with slug {definition.slug!r} exists")
-    experiment = Experiment.objects.create(
+    experiment = actions.create_experiment(
         slug=definition.slug,
-        code=code or ordering.new_token(),
+        code=code,
+        conditions=[(name, role) for name, role, _, _ in definition.conditions],
         title=definition.title,
         instructions=definition.instructions,
         scale=definition.scale,
@@ -35,8 +37,9 @@ def create_from_definition(definition, *, code: str | None = None) -> list[ClipJ
         phrases_per_participant=len(definition.phrases),
     )
     conditions = []
-    for name, role, model, checkpoint in definition.conditions:
-        condition = Condition.objects.create(experiment=experiment, name=name, role=role)
+    for (_, _, model, checkpoint), condition in zip(
+        definition.conditions, experiment.conditions.order_by("pk"), strict=True
+    ):
         ConditionMotion.objects.create(
             condition=condition, model_name=model or "", checkpoint=checkpoint
         )
@@ -123,21 +126,14 @@ def _phrase_spec(phrase: Phrase, conditions: list[Condition], folder: Path) -> P
 
 
 def _copy_settings(source: Experiment, conditions, slug: str, design: str, code) -> Experiment:
-    experiment = Experiment.objects.create(
+    experiment = actions.create_experiment(
         slug=slug,
-        code=code or ordering.new_token(),
-        design=design,
-        title=source.title,
-        instructions=source.instructions,
-        scale=source.scale,
-        slider_start=source.slider_start,
-        phrases_per_participant=source.phrases_per_participant,
-        owner=source.owner,
+        code=code,
+        conditions=[(c.name, c.role) for c in conditions],
+        **(actions.settings_of(source) | {"design": design, "owner": source.owner}),
     )
-    for condition in conditions:
-        copy = Condition.objects.create(
-            experiment=experiment, name=condition.name, role=condition.role
-        )
+    copies = experiment.conditions.order_by("pk")
+    for condition, copy in zip(conditions, copies, strict=True):
         motion = ConditionMotion.objects.filter(condition=condition).first()
         if motion is not None:
             ConditionMotion.objects.create(

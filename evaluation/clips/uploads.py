@@ -34,7 +34,9 @@ from django.conf import settings
 from django.core.files.storage import default_storage
 from django.core.files.uploadhandler import FileUploadHandler, StopUpload
 
+from evaluation import actions
 from evaluation.clips import rules, store, tables
+from evaluation.designs import DESIGNS
 from evaluation.models import Experiment, Phrase, Stimulus, live
 from renderer import padding
 from renderer.video import VideoInfo, probe_video
@@ -486,7 +488,7 @@ def _index_file(upload: _Upload, name: str, members: dict[str, Path]) -> str | N
 def _plan_manifest(upload: _Upload, name: str, folder: Path, index: str) -> None:
     where = f"{name}{SEP}{index}"
     try:
-        spec = read_manifest(folder / index)
+        spec = read_manifest(folder / index, designs=DESIGNS)
     except ManifestError as error:
         for problem in error.problems:
             upload.problems.append(f"{where}: {problem}")
@@ -552,6 +554,10 @@ def _plan_csv(upload: _Upload, name: str, members: dict[str, Path], index: str) 
             upload.add(values["phrase"], values["text"], values["condition"], files, line)
 
 
+# The experiment's settings a manifest holds (evaluation.actions.SETTINGS less the app's own).
+MANIFEST_SETTINGS = (
+    "title", "design", "instructions", "scale", "slider_start", "completion_url",
+)  # fmt: skip
 EXAMPLE_PHRASES = (
     ("greeting", "Hello, how are you today?"),
     ("weather", "It looks like rain again."),
@@ -579,15 +585,14 @@ def examples(experiment: Experiment) -> dict[str, str]:
         for condition, _role in conditions:
             named = files(key, condition)
             writer.writerow([key, condition, named["mp4"], text, named["webm"], named["poster"]])
+    settings = actions.settings_of(experiment)  # as a manifest makes them: design included
+    twins = experiment.conditions.filter(matched__isnull=False).select_related("matched")
     spec = ManifestSpec(
         slug=experiment.slug,
-        title=experiment.title,
-        instructions=experiment.instructions,
-        scale=experiment.scale,
-        slider_start=experiment.slider_start,
+        **{name: settings[name] for name in MANIFEST_SETTINGS},
         phrases_per_participant=min(experiment.phrases_per_participant, len(EXAMPLE_PHRASES)),
-        completion_url=experiment.completion_url,
         conditions=conditions,
+        mismatched_of={twin.name: twin.matched.name for twin in twins},
         phrases=[
             PhraseSpec(
                 key,

@@ -13,8 +13,10 @@ from django.db.models import Count, Q
 from django.urls import reverse
 from django.utils import timezone
 
+from evaluation import designs
 from evaluation.analysis.population import Population
-from evaluation.models import ordering, workload
+from evaluation.designs.workload import Workload
+from evaluation.models import ordering
 from stimuli.scales import SCALES, ScoreBand, bands_for
 
 # Everyone who has rated anything: the default of the row methods, for code that filters itself.
@@ -42,12 +44,6 @@ class Experiment(models.Model):
         OPEN = "open", "Open"
         CLOSED = "closed", "Closed"
 
-    class Design(models.TextChoices):
-        MUSHRA = "mushra", "MUSHRA-style: every condition's clip of a phrase rated 0-100"
-        PAIRWISE = "pairwise", "Pairwise preference: which of two clips looks more human"
-        APPROPRIATENESS = "appropriateness", "Speech appropriateness: matched against mismatched"
-        ACR = "acr", "Single stimulus (ACR / MOS): one clip a page on five categories"
-
     class Scale(models.TextChoices):
         STUDY = "study", "The study's four bands (bad, poor, good, excellent)"
         BS1534 = "bs1534", "ITU-R BS.1534's five bands"
@@ -55,8 +51,9 @@ class Experiment(models.Model):
     slug = models.SlugField(max_length=80, unique=True)
     code = models.CharField(max_length=32, unique=True, default=ordering.new_token)
     title = models.CharField(max_length=200)
-    # What a page asks (docs/designs.md); fixed once anyone has answered (the admin refuses).
-    design = models.CharField(max_length=16, choices=Design.choices, default=Design.MUSHRA)
+    # What a page asks: a key of evaluation.designs.DESIGNS (docs/designs.md); fixed once anyone
+    # has answered (the admin refuses).
+    design = models.CharField(max_length=16, choices=designs.CHOICES, default=designs.DEFAULT)
     instructions = models.TextField(blank=True)
     scale = models.CharField(max_length=16, choices=Scale.choices, default=Scale.STUDY)
     slider_start = models.PositiveSmallIntegerField(default=50)
@@ -130,7 +127,7 @@ class Experiment(models.Model):
                 condition=Q(scale__in=list(SCALES)), name="experiment_scale_valid"
             ),
             models.CheckConstraint(
-                condition=Q(design__in=["mushra", "pairwise", "appropriateness", "acr"]),
+                condition=Q(design__in=list(designs.DESIGNS)),
                 name="experiment_design_valid",
             ),
             models.CheckConstraint(
@@ -149,9 +146,10 @@ class Experiment(models.Model):
         return bands_for(self.scale)
 
     @property
-    def shows_pairs(self) -> bool:
-        """Whether a page shows two clips and asks one question about the pair."""
-        return self.design in (self.Design.PAIRWISE, self.Design.APPROPRIATENESS)
+    def design_kind(self) -> designs.Design:
+        """This experiment's design object (:data:`evaluation.designs.DESIGNS`): what its pages
+        ask and show, how their answers are stored, its report and exports."""
+        return designs.DESIGNS[self.design]
 
     @property
     def is_open(self) -> bool:
@@ -166,11 +164,10 @@ class Experiment(models.Model):
         all its clips (:meth:`PhraseQuerySet.ready_for`) when fewer have."""
         return min(self.phrases_per_participant, Phrase.objects.ready_for(self).count())
 
-    def workload_now(self) -> workload.Workload:
+    def workload_now(self) -> Workload:
         """The pages, clips and answers of a participant enrolled now, by enrolment's own rules
-        (:func:`evaluation.models.workload.workload`): what the consent page promises."""
-        return workload.workload(
-            self.design,
+        (:meth:`evaluation.designs.base.Design.workload`): what the consent page promises."""
+        return self.design_kind.workload(
             self.phrases_per_participant_now(),
             self.shown_conditions().count(),
             self.attention_checks.count(),
@@ -190,29 +187,14 @@ class Experiment(models.Model):
         ).aggregate(mean=models.Avg("duration_s"))["mean"]
         return None if lengths is None else self.workload_now().expected_minutes(lengths)
 
-    def check_score(self, answer: int) -> int:
-        """An answer to an attention check on the checks' 0-100 scale
-        (:mod:`renderer.instructions`), so that one tolerance judges every design (exactly
-        while it is under 25): MUSHRA's slider value as it is; a single-stimulus category c
-        (1..5) as 25 (c - 1); a pair page's answer a read from the check's side (+2 it much
-        better .. -2 the other much better) as 25 (a + 2)."""
-        if self.design == self.Design.ACR:
-            return 25 * (answer - 1)
-        if self.shows_pairs:
-            return 25 * (answer + 2)
-        return answer
-
     def shown_conditions(self):
         """The conditions compared with each other: all but the hidden mismatched twins of the
         appropriateness design (:attr:`Condition.matched`)."""
         return self.conditions.filter(matched__isnull=True)
 
     def page_conditions(self):
-        """The conditions whose clips a page of this design shows: the compared ones, and for
-        speech appropriateness their mismatched twins too."""
-        if self.design == self.Design.APPROPRIATENESS:
-            return self.conditions.all()
-        return self.shown_conditions()
+        """The conditions whose clips a page of this design shows (the design says which)."""
+        return self.design_kind.page_conditions(self)
 
     def completion_link(self, completion_code: str) -> str:
         return self.completion_url.replace("{code}", completion_code) if self.completion_url else ""
@@ -357,17 +339,16 @@ class Experiment(models.Model):
             "session_id": participant.session_id,
         }
 
-    def pair_rows(self, population: Population = EVERYONE) -> list[dict]:
+    def pair_rows(self, population: Population = EVERYONE, extra=None) -> list[dict]:
         """Every answer to a page of two clips (pairwise preference, speech appropriateness) of
         the participants ``population`` covers, as plain dicts ordered like :meth:`rating_rows`:
         the two sides' conditions (``left``, ``right``), the ``answer`` (+2 left much better ..
         -2 right much better) and what the server recorded of each side's plays.
 
-        For speech appropriateness each row also has the compared ``condition`` (the matched
-        one), ``matched_side`` and the appropriateness ``score`` (+2 matched much better ..),
-        as :func:`evaluation.analysis.appropriateness.score_for` reads the answer."""
-        from evaluation.analysis.appropriateness import score_for
-
+        ``extra(left condition, right condition, answer)`` adds the design's own columns (speech
+        appropriateness: the compared ``condition``, ``matched_side`` and its ``score``); by
+        default the design's (:meth:`evaluation.designs.base.PairPages.pair_row`)."""
+        extra = extra or getattr(self.design_kind, "pair_row", lambda *_: {})
         answers = apps.get_model("evaluation", "PairAnswer").objects.filter(
             response__participant__in=self.participants_in(population)
         )
@@ -394,12 +375,7 @@ class Experiment(models.Model):
                 "time_on_page_s": response.time_on_page_s,
                 "submitted_at": response.submitted_at.astimezone(UTC).isoformat(),
             }
-            if self.design == self.Design.APPROPRIATENESS:
-                side = "left" if left.matched_id is None else "right"
-                row["condition"] = (left if side == "left" else right).name
-                row["matched_side"] = side
-                row["score"] = score_for(side, answer.answer)
-            rows.append(row)
+            rows.append(row | extra(left, right, answer.answer))
         return rows
 
     def to_dict(self) -> dict:
@@ -592,7 +568,10 @@ class AttentionCheck(models.Model):
         ]
 
     def __str__(self):
-        return f"{self.experiment.slug}: set the slider to {self.instructed_score}"
+        """The check as its clip says it, in its experiment's design ("Set this slider to 20",
+        "Choose this clip: much better")."""
+        words = self.experiment.design_kind.instruction(self.instructed_score)
+        return f"{self.experiment.slug}: {words}"
 
     media_file = Stimulus.media_file
 

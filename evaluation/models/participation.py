@@ -65,7 +65,7 @@ class Participant(models.Model):
     # {str(position): AttentionCheck pk}: the pages that show a check, drawn at enrolment.
     attention_pages = models.JSONField(default=dict, blank=True)
     # Designs other than MUSHRA: each page's Stimulus pks in the order shown (left, right; or
-    # the one clip), drawn at enrolment (evaluation.models.ordering.design_pages); [] for MUSHRA,
+    # the one clip), drawn at enrolment (the design's draw_pages, evaluation.designs); [] for MUSHRA,
     # whose pages show every clip of the phrase in phrase_order.
     page_clips = models.JSONField(default=list, blank=True)
     # MUSHRA: each page's Stimulus pks in condition order, drawn at enrolment, so that a clip
@@ -95,61 +95,6 @@ class Participant(models.Model):
 
     def get_absolute_url(self):
         return reverse("evaluation:participant", args=[self.code])
-
-    @classmethod
-    def enrol(
-        cls,
-        experiment: Experiment,
-        external_ids: dict,
-        user_agent: str,
-        browser_key: str = "",
-        seed: int | None = None,
-        **fields,
-    ) -> "Participant":
-        """A new participant of ``experiment`` with a phrase order drawn for them, and the pages
-        on which they meet the experiment's attention checks (:func:`ordering.attention_pages`).
-
-        ``seed`` draws the orders (a new random one by default; simulated participants pass
-        theirs), ``fields`` are stored as given (``simulated``, ``consented_at``).
-
-        The phrases are drawn among those that have a clip of every condition the pages show
-        (``Phrase.objects.ready_for``): a phrase whose clips are still being made reaches only
-        participants who enrol after its last clip is stored.
-
-        Raises IntegrityError when this browser or this Prolific id is already enrolled, and
-        ValueError when no phrase has all its clips yet or the design needs a clip the
-        experiment lacks.
-        """
-        seed = ordering.new_seed() if seed is None else seed
-        phrase_ids = list(Phrase.objects.ready_for(experiment).values_list("pk", flat=True))
-        if not phrase_ids:
-            raise ValueError(f"no phrase has a clip of every condition yet ({_lacking(experiment)})")
-        count = min(experiment.phrases_per_participant, len(phrase_ids))
-        order = ordering.phrase_order(seed, phrase_ids, count)
-        check_ids = list(experiment.attention_checks.values_list("pk", flat=True))
-        page_clips, drawn = [], []
-        attention = ordering.attention_pages(seed, len(order), check_ids)
-        if experiment.design == Experiment.Design.MUSHRA:
-            drawn = _mushra_pages(experiment, order)
-        else:
-            order, page_clips = _design_pages(experiment, order, seed)
-            # A check is a page of its own here: these pages ask no score of a clip.
-            order, page_clips, attention = ordering.check_pages(
-                experiment.design, seed, order, page_clips, check_ids
-            )
-        return cls.objects.create(
-            experiment=experiment,
-            consented_at=fields.pop("consented_at", timezone.now()),
-            phrase_order=order,
-            page_clips=page_clips,
-            drawn_stimuli=drawn,
-            order_seed=seed,
-            attention_pages=attention,
-            user_agent=user_agent[:500],
-            browser_key=browser_key,
-            **external_ids,
-            **fields,
-        )
 
     @property
     def page_count(self) -> int:
@@ -217,89 +162,12 @@ class Participant(models.Model):
             clip = AttentionCheck.objects.filter(pk=check_id).order_by().first()
         return [clip] if clip is not None else []
 
-    def store_page(self, position: int, clips: list, page: viewing.Page, scores: dict) -> None:
-        """Store page ``position``'s ``scores`` with what the server recorded of its ``clips``
-        (``(letter, stimulus)`` pairs): plays and seconds played per clip, time on the page.
-
-        Call inside a transaction; raises IntegrityError when the page was stored meanwhile.
-        """
-        seen_clips = list(zip(clips, page.clips, strict=True))
-        stimuli = [(x, clip, seen) for (x, clip), seen in seen_clips if isinstance(clip, Stimulus)]
-        response = Response.objects.create(
-            participant=self,
-            phrase_id=self.phrase_order[position - 1],  # a check's page shows no stimulus
-            position=position,
-            time_on_page_s=round(page.seconds_shown, 3),
-        )
-        Rating.objects.bulk_create(
-            Rating(
-                response=response,
-                stimulus=stimulus,
-                score=scores[letter],
-                play_count=seen.play_count,
-                seconds_played=seen.seconds_played,
-            )
-            for letter, stimulus, seen in stimuli
-        )
-        AttentionAnswer.objects.bulk_create(
-            AttentionAnswer(
-                response=response,
-                attention_check_id=clip.record_key[1],
-                score=self.experiment.check_score(scores[letter]),
-                play_count=seen.play_count,
-                seconds_played=seen.seconds_played,
-            )
-            for (letter, clip), seen in seen_clips
-            if not isinstance(clip, Stimulus)
-        )
-        self.record_page()
-
-    def store_pair(self, position: int, clips: list, page: viewing.Page, answer: int) -> None:
-        """Store page ``position``'s ``answer`` about its two ``clips`` (left, right), with what
-        the server recorded of each (as :meth:`store_page`): a :class:`PairAnswer`, or on an
-        attention check's page the check's :class:`AttentionAnswer`. Call inside a
-        transaction."""
-        (_, left), (_, right) = clips
-        seen_left, seen_right = page.clips
-        response = Response.objects.create(
-            participant=self,
-            phrase_id=self.phrase_order[position - 1],
-            position=position,
-            time_on_page_s=round(page.seconds_shown, 3),
-        )
-        check = next(
-            ((c, seen, side) for c, seen, side in ((left, seen_left, 1), (right, seen_right, -1))
-             if not isinstance(c, Stimulus)),
-            None,
-        )  # fmt: skip
-        if check is not None:  # a check's page: its answer is the check's, read from its side
-            clip, seen, side = check
-            AttentionAnswer.objects.create(
-                response=response,
-                attention_check_id=clip.record_key[1],
-                score=self.experiment.check_score(side * answer),
-                play_count=seen.play_count,
-                seconds_played=seen.seconds_played,
-            )
-            self.record_page()
-            return
-        PairAnswer.objects.create(
-            response=response,
-            left=left,
-            right=right,
-            answer=answer,
-            left_play_count=seen_left.play_count,
-            left_seconds_played=seen_left.seconds_played,
-            right_play_count=seen_right.play_count,
-            right_seconds_played=seen_right.seconds_played,
-        )
-        self.record_page()
-
-    def record_page(self) -> None:
-        """Count one more submitted page; the last one completes the survey."""
+    def record_page(self, at=None) -> None:
+        """Count one more submitted page; the last one completes the survey (at ``at``, by
+        default now)."""
         self.pages_done = self.responses.count()
         if self.pages_done >= self.page_count and self.completed_at is None:
-            self.completed_at = timezone.now()
+            self.completed_at = at or timezone.now()
         self.save(update_fields=["pages_done", "completed_at"])
 
 
@@ -340,9 +208,13 @@ class PageView(models.Model):
         return f"{self.participant.code} page {self.position}"
 
     @classmethod
-    def show(cls, participant: Participant, position: int) -> "PageView":
-        """The page view of ``position``, created (and its clock started) the first time."""
-        view, _ = cls.objects.get_or_create(participant=participant, position=position)
+    def show(cls, participant: Participant, position: int, at=None) -> "PageView":
+        """The page view of ``position``, created (and its clock started, at ``at``: by default
+        now) the first time."""
+        view, _ = cls.objects.get_or_create(
+            participant=participant, position=position,
+            defaults={"first_shown_at": at or timezone.now()},
+        )  # fmt: skip
         return view
 
     @classmethod
@@ -367,8 +239,9 @@ class PageView(models.Model):
                 view.record_slider(clip, scores[letter], seqs[letter])
         return view.record(clips)
 
-    def record(self, clips: list) -> viewing.Page:
-        """This page's :class:`viewing.Page`, times in viewing seconds (:meth:`seconds_since`)."""
+    def record(self, clips: list, now=None) -> viewing.Page:
+        """This page's :class:`viewing.Page`, times in viewing seconds (:meth:`seconds_since`),
+        as it stands ``now`` (by default the present moment)."""
         starts, ends, sliders = {}, {}, {}
         scale = settings.SURVEY_VIEWING_CLOCK_SCALE
         # Unordered: the models' default orderings go through their foreign keys and would join
@@ -397,7 +270,7 @@ class PageView(models.Model):
                 )
             )
         return viewing.Page(
-            tuple(seen), self.seconds_since(timezone.now()), self.answer, self.answer_seq
+            tuple(seen), self.seconds_since(now or timezone.now()), self.answer, self.answer_seq
         )
 
     def seconds_since(self, moment) -> float:
@@ -406,22 +279,25 @@ class PageView(models.Model):
         real_s = (moment - self.first_shown_at).total_seconds()
         return real_s * settings.SURVEY_VIEWING_CLOCK_SCALE
 
-    def record_play(self, clip, kind: str, play: int, seq: int, client_ms: float, covered_s=None):
+    def record_play(
+        self, clip, kind: str, play: int, seq: int, client_ms: float, covered_s=None, at=None
+    ):
         """A play's start or end of ``clip`` (a stimulus or an attention check) as the page
         reported it: its sequence number, the browser's clock (``client_ms``) and, for an end,
         the seconds its played ranges cover. Timed by the server on the first report; a repeat
         (a retry, a replay) is ignored, so the record is the same whatever the order of arrival.
+        ``at`` is the server's moment of arrival (by default now; the simulator passes its own).
 
         One ``INSERT ... ON CONFLICT DO NOTHING``: the unique constraint keeps the first report.
         ``get_or_create`` took four statements (a read, a savepoint, the insert, its release),
         each a round trip to PostgreSQL, on the survey's most frequent request (docs/load.md)."""
         event = ClipEvent(
             page_view=self, play=play, kind=kind, seq=seq, client_ms=client_ms,
-            covered_s=covered_s, **clip.event_fields(),
+            covered_s=covered_s, at=at or timezone.now(), **clip.event_fields(),
         )  # fmt: skip
         ClipEvent.objects.bulk_create([event], ignore_conflicts=True)
 
-    def record_slider(self, clip, value: int, seq: int) -> None:
+    def record_slider(self, clip, value: int, seq: int, at=None) -> None:
         """The value the participant set on ``clip``'s slider, report ``seq`` of the page: the
         one with the highest sequence number counts, whatever order the reports arrive in.
 
@@ -430,7 +306,7 @@ class PageView(models.Model):
         the update cannot replace one). ``update_or_create`` took a locking read and a write in
         a transaction, and knows no order."""
         names = clip.event_fields()
-        now = timezone.now()
+        now = at or timezone.now()
         SliderValue.objects.bulk_create(
             [SliderValue(page_view=self, value=value, seq=seq, set_at=now, **names)],
             ignore_conflicts=True,
@@ -439,7 +315,7 @@ class PageView(models.Model):
             value=value, seq=seq, set_at=now
         )
 
-    def record_answer(self, answer: int, seq: int) -> None:
+    def record_answer(self, answer: int, seq: int, at=None) -> None:
         """The answer the participant chose on this page of two clips (+2 to -2), report ``seq``
         of the page: as with :meth:`record_slider`, the highest sequence number counts, whatever
         order the reports arrive in. One update that replaces only an older answer (or none)."""
@@ -588,63 +464,6 @@ class Response(models.Model):
 
     def __str__(self):
         return f"{self.participant} page {self.position}"
-
-
-def _lacking(experiment: Experiment) -> str:
-    """What the first of ``experiment``'s phrases lacks, by the phrase's key and the condition's
-    name (never an id): what a pilot of a draft that cannot enrol is told."""
-    needed = list(experiment.page_conditions())
-    if not needed:
-        return "it has no conditions"
-    phrase = experiment.phrases.order_by("key").first()
-    if phrase is None:
-        return "it has no phrases"
-    have = set(phrase.stimuli.values_list("condition_id", flat=True))
-    missing = ", ".join(repr(c.name) for c in needed if c.pk not in have)
-    return f"phrase {phrase.key!r} has no clip of condition {missing}"
-
-
-def _mushra_pages(experiment: Experiment, phrases: list[int]) -> list[list[int]]:
-    """The Stimulus pks of each of ``phrases``, in condition order: the conditions the pages
-    show (:meth:`Experiment.page_conditions`), as :meth:`Participant.clips_at` lists them."""
-    shown = experiment.page_conditions().values_list("pk", flat=True)
-    by_phrase: dict[int, list[int]] = {phrase: [] for phrase in phrases}
-    for phrase, pk in (
-        Stimulus.objects.filter(phrase_id__in=phrases, condition_id__in=list(shown))
-        .order_by("condition_id")
-        .values_list("phrase_id", "pk")
-    ):
-        by_phrase[phrase].append(pk)
-    return [by_phrase[phrase] for phrase in phrases]
-
-
-def _design_pages(experiment: Experiment, phrases: list[int], seed: int) -> tuple[list, list]:
-    """``(phrase per page, stimulus pks per page)`` of a design other than MUSHRA for the
-    participant shown ``phrases`` (drawn by :func:`ordering.phrase_order`), as
-    :func:`ordering.design_pages` draws them. Raises ValueError naming a missing clip."""
-    shown = list(experiment.shown_conditions().values_list("pk", flat=True))
-    twins = dict(
-        experiment.conditions.filter(matched__isnull=False).values_list("matched_id", "pk")
-    )
-    stimuli = {
-        (phrase, condition): pk
-        for phrase, condition, pk in Stimulus.objects.filter(phrase_id__in=phrases).values_list(
-            "phrase_id", "condition_id", "pk"
-        )
-    }
-    # Twins of mismatched motion show a phrase's source's motion: the draw keeps them apart.
-    motion = experiment.conditions.filter(mismatch="motion").exists()  # Condition.Mismatch
-    sources = dict(experiment.phrases.values_list("pk", "mismatch_source_id")) if motion else {}
-    pages = ordering.design_pages(experiment.design, seed, phrases, shown, twins, sources)
-    try:
-        return [p for p, _ in pages], [[stimuli[(p, c)] for c in cs] for p, cs in pages]
-    except KeyError as missing:
-        phrase_id, condition_id = missing.args[0]
-        key = Phrase.objects.get(pk=phrase_id).key
-        name = experiment.conditions.get(pk=condition_id).name
-        raise ValueError(
-            f"phrase {key!r} has no clip of condition {name!r}: the experiment is not ready"
-        ) from None
 
 
 class Rating(models.Model):

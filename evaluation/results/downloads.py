@@ -2,7 +2,7 @@
 (:meth:`Experiment.rating_rows`, :meth:`Experiment.pair_rows`) and the plain modules
 evaluation.analysis.exports and the reports of each design (evaluation.analysis.report for
 MUSHRA, opinion_report for single-stimulus ratings, pairwise_report, appropriateness_report),
-chosen by ``experiment.design``. The views and the management commands both call these, with the
+as the experiment's design (:mod:`evaluation.designs`) builds them. The views and the management commands both call these, with the
 same :class:`~evaluation.analysis.population.Population` (by default: people who completed the
 survey), so that the report and every export describe the same participants.
 
@@ -16,8 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from evaluation.analysis import exports
 from evaluation.analysis.population import Population
+from evaluation.designs import DESIGNS
 from evaluation.models import Experiment
 
 if TYPE_CHECKING:
@@ -25,27 +25,10 @@ if TYPE_CHECKING:
     from evaluation.analysis.pairwise_report import PairwiseReport
     from evaluation.analysis.report import ResultsReport
 
-FORMATS = ("csv", "json", "mushra", "paired")
-# The formats that fit each design: webMUSHRA's mushra.csv holds 0-100 ratings of a MUSHRA page,
-# its paired_comparison.csv one answer about two clips (pairwise preference only).
-DESIGN_FORMATS = {
-    Experiment.Design.MUSHRA: ("csv", "json", "mushra"),
-    Experiment.Design.PAIRWISE: ("csv", "json", "paired"),
-    Experiment.Design.APPROPRIATENESS: ("csv", "json"),
-    Experiment.Design.ACR: ("csv", "json"),
-}
-FORMAT_LABELS = {
-    "csv": "(CSV)",
-    "json": "(JSON)",
-    "mushra": "webMUSHRA mushra.csv",
-    "paired": "webMUSHRA paired_comparison.csv",
-}
-REPORT_TEMPLATES = {
-    Experiment.Design.MUSHRA: "evaluation/staff/_report.html",
-    Experiment.Design.ACR: "evaluation/staff/_report.html",
-    Experiment.Design.PAIRWISE: "evaluation/staff/_report_pairwise.html",
-    Experiment.Design.APPROPRIATENESS: "evaluation/staff/_report_appropriateness.html",
-}
+# Every export format of some design (evaluation.designs: each design names its own).
+FORMATS = tuple(dict.fromkeys(fmt for design in DESIGNS.values() for fmt in design.formats))
+# Every design's long table; a design's own formats have their labels and file names there.
+FORMAT_LABELS = {"csv": "(CSV)", "json": "(JSON)"}
 PEOPLE_WHO_COMPLETED = Population()
 
 
@@ -63,14 +46,16 @@ class Download:
 
 def formats_for(experiment: Experiment) -> tuple[str, ...]:
     """The export formats that fit ``experiment``'s design."""
-    return DESIGN_FORMATS[experiment.design]
+    return experiment.design_kind.formats
 
 
 def download_links(experiment: Experiment) -> list[tuple[str, str]]:
     """``(format, label)`` of each download the report page offers for this design."""
-    what = "Answers" if experiment.shows_pairs else "Ratings"
+    design = experiment.design_kind
     return [
-        (fmt, f"{what} {FORMAT_LABELS[fmt]}" if fmt in ("csv", "json") else FORMAT_LABELS[fmt])
+        (fmt, f"{design.answers_noun} {FORMAT_LABELS[fmt]}")
+        if fmt in FORMAT_LABELS
+        else (fmt, design.own_formats[fmt][0])
         for fmt in formats_for(experiment)
     ]
 
@@ -91,53 +76,13 @@ def export(
             f"{experiment.get_design_display()}); its exports are "
             f"{', '.join(formats_for(experiment))}"
         )
-    if experiment.shows_pairs:
-        text, content_type = _pair_export(experiment, fmt, population)
-    else:
-        text, content_type = _rating_export(experiment, fmt, population)
-    name = {"mushra": "mushra", "paired": "paired_comparison"}.get(fmt, "ratings")
+    text, content_type = experiment.design_kind.export(
+        experiment, fmt, population, lambda rows: _meta(experiment, population, rows)
+    )
+    name = experiment.design_kind.own_formats.get(fmt, (fmt, "ratings"))[1]
     extension = "json" if fmt == "json" else "csv"
     filename = f"{experiment.slug}-{name}{population.suffix()}.{extension}"
     return Download(text, content_type, filename)
-
-
-def _rating_export(experiment: Experiment, fmt: str, population: Population) -> tuple[str, str]:
-    from evaluation.analysis import report as results
-
-    rows = experiment.rating_rows(population)
-    ratings = results.ratings_from_rows(rows)
-    settings = screening_settings(experiment)
-    attention = results.attention_outcome(
-        experiment.attention_rows(population), settings.attention_tolerance
-    )
-    found, _ = results.exclusions(ratings, settings, attention)
-    records = exports.long_records(rows, results.excluded_by(found), attention.summary)
-    if fmt == "csv":
-        return exports.to_csv(records), "text/csv; charset=utf-8"
-    if fmt == "json":
-        meta = _meta(experiment, population, rows) | {"screening": settings.describe()}
-        return exports.to_json(records, meta), "application/json"
-    return exports.to_mushra_csv(rows), "text/csv; charset=utf-8"
-
-
-def _pair_export(experiment: Experiment, fmt: str, population: Population) -> tuple[str, str]:
-    rows = experiment.pair_rows(population)
-    columns = (
-        exports.APPROPRIATENESS_COLUMNS
-        if experiment.design == Experiment.Design.APPROPRIATENESS
-        else exports.PAIR_COLUMNS
-    )
-    if fmt == "csv":
-        return exports.to_csv(
-            exports.pair_records(rows, columns), columns
-        ), "text/csv; charset=utf-8"
-    if fmt == "json":
-        meta = _meta(experiment, population, rows) | {"screening": []}
-        records = exports.pair_records(rows, columns)
-        return exports.to_json(records, meta, key="answers"), "application/json"
-    roles = dict(experiment.shown_conditions().values_list("name", "role"))
-    text = exports.to_paired_comparison_csv(rows, compared_conditions(experiment), roles)
-    return text, "text/csv; charset=utf-8"
 
 
 def _meta(experiment: Experiment, population: Population, rows: list[dict]) -> dict:
@@ -155,21 +100,14 @@ def _meta(experiment: Experiment, population: Population, rows: list[dict]) -> d
 
 
 def screening_settings(experiment: Experiment):
-    """The experiment's screening rules where they apply (the MUSHRA design), else none."""
-    if experiment.design == Experiment.Design.MUSHRA:
-        return experiment.screening_settings()
-    from evaluation.analysis.report import ScreeningSettings
-
-    return ScreeningSettings()
+    """The experiment's screening rules where its design applies them, else none."""
+    return experiment.design_kind.screening_settings(experiment)
 
 
 def compared_conditions(experiment: Experiment) -> list[str]:
-    """The names of the conditions a report compares, in the experiment's order: for speech
-    appropriateness those with a mismatched twin, for the other designs every shown one."""
-    conditions = experiment.shown_conditions()
-    if experiment.design == Experiment.Design.APPROPRIATENESS:
-        conditions = conditions.filter(mismatched__isnull=False)
-    return list(conditions.order_by("pk").values_list("name", flat=True))
+    """The names of the conditions a report compares, in the experiment's order (the design
+    says which: for speech appropriateness those with a mismatched twin)."""
+    return experiment.design_kind.compared_conditions(experiment)
 
 
 def report(
@@ -178,43 +116,22 @@ def report(
     """The results report of ``experiment``'s design over the participants ``population``
     covers (the report says who): :class:`ResultsReport` for MUSHRA and single-stimulus
     ratings, :class:`PairwiseReport`, :class:`AppropriatenessReport`."""
-    design, who = experiment.design, left_out(experiment, population)
-    if design != Experiment.Design.MUSHRA:
-        names = compared_conditions(experiment)
-        if design == Experiment.Design.ACR:
-            rows = experiment.rating_rows(population)
-        else:
-            rows = experiment.pair_rows(population)
+    design, who = experiment.design_kind, left_out(experiment, population)
+    rows = design.rows(experiment, population)
+    notes = []
+    if not design.screens:  # attention checks judged here; the screening's report does its own
         rows, notes = _attention(experiment, population, rows)
-        if design == Experiment.Design.PAIRWISE:
-            from evaluation.analysis.pairwise_report import build_pairwise_report as build
-        elif design == Experiment.Design.APPROPRIATENESS:
-            from evaluation.analysis.appropriateness_report import (
-                build_appropriateness_report as build,
-            )
-        else:
-            from evaluation.analysis.opinion_report import build_opinion_report as build
-        results = build(rows, names, figures, population, who)
-        results.notices.extend(notes)
-        return results
-    from evaluation.analysis import report as results
-
-    return results.build_report(
-        experiment.rating_rows(population),
-        experiment.screening_settings(),
-        figures=figures,
-        attention_rows=experiment.attention_rows(population),
-        population=population,
-        left_out=who,
-        conditions=compared_conditions(experiment),
-    )
+    results = design.report(experiment, rows, compared_conditions(experiment), figures,
+                            population, who)  # fmt: skip
+    results.notices.extend(notes)
+    return results
 
 
 def _attention(experiment: Experiment, population: Population, rows: list) -> tuple[list, list]:
-    """A design other than MUSHRA: ``rows`` less the participants who failed an attention check
-    when the experiment excludes them, and what its checks found, in words. Each answer is on
-    the checks' 0-100 scale (:meth:`Experiment.check_score`), judged with the experiment's
-    tolerance as MUSHRA's are."""
+    """A design without the screening's rules: ``rows`` less the participants who failed an
+    attention check when the experiment excludes them, and what its checks found, in words.
+    Each answer is on the checks' 0-100 scale (the design's ``check_score``), judged with the
+    experiment's tolerance as MUSHRA's are."""
     from evaluation.analysis.report import attention_outcome
 
     answers = experiment.attention_rows(population)
@@ -245,13 +162,7 @@ def report_text(results) -> str:
 
 
 def _module_of(results):
-    if results.design == Experiment.Design.PAIRWISE:
-        from evaluation.analysis import pairwise_report as module
-    elif results.design == Experiment.Design.APPROPRIATENESS:
-        from evaluation.analysis import appropriateness_report as module
-    else:
-        from evaluation.analysis import report as module
-    return module
+    return DESIGNS[results.design].report_module()
 
 
 def add_population_arguments(parser) -> None:

@@ -6,7 +6,7 @@ collaborate on (:mod:`evaluation.models.ownership`); any other is a 404. Every p
 download takes the same population switches (``?simulated=1``, ``?in_progress=1``,
 :mod:`evaluation.analysis.population`); a value it cannot read is a 400 page that names it.
 Each page shows the report of the experiment's design (:mod:`evaluation.results.downloads`);
-the screening form only where its rules apply (the MUSHRA design).
+the screening form only where its rules apply (the design says: MUSHRA's).
 """
 
 from csp.constants import UNSAFE_INLINE
@@ -45,7 +45,7 @@ def report(request, slug):
     population = _population(request)
     if isinstance(population, HttpResponseBadRequest):
         return population
-    if experiment.design != experiment.Design.MUSHRA:
+    if not experiment.design_kind.screens:
         if request.method == "POST":
             return HttpResponseBadRequest(
                 "No screening rule applies to this design.", content_type=TEXT
@@ -65,7 +65,8 @@ def report(request, slug):
         "query": population.query(),
         "form": form,
         "title": f"Results: {experiment.title}",
-        "report_template": downloads.REPORT_TEMPLATES[experiment.design],
+        "report_template": experiment.design_kind.report_template,
+        "design": experiment.design_kind,
         "downloads": downloads.download_links(experiment),
     }
     status = 400 if form is not None and form.is_bound else 200
@@ -94,7 +95,8 @@ def report_file(request, slug):
         {
             "experiment": experiment,
             "results": downloads.report(experiment, population=population),
-            "report_template": downloads.REPORT_TEMPLATES[experiment.design],
+            "report_template": experiment.design_kind.report_template,
+            "design": experiment.design_kind,
         },
     )
     response = HttpResponse(html, content_type="text/html; charset=utf-8")

@@ -2,6 +2,9 @@
 
 from django import forms
 
+# The answer forms are each design's; the survey's reports number as they do.
+from evaluation.designs.forms import MAX_SEQ, PairAnswerForm
+
 # Plays of one clip on one page a report may number; far more than anyone replays a clip.
 MAX_PLAYS = 1000
 
@@ -11,63 +14,6 @@ class ConsentForm(forms.Form):
         label="I have read the information above and agree to take part.",
         error_messages={"required": "Please tick the box to agree before you start."},
     )
-
-
-# Reports one page may number: far more than any participant sends (a report per play start,
-# end and slider pause).
-MAX_SEQ = 1_000_000
-
-
-class PageRatingForm(forms.Form):
-    """The scores of one phrase page: ``score_X`` for clip letter X, and ``seq_X``, the page's
-    sequence number of the slider report that set it (0 or absent: the page sent none).
-
-    Whether each clip was played to its end, and each slider set, is not this form's to say:
-    the browser's word could be anything. The server's own record of the page decides
-    (:mod:`evaluation.models.viewing`); the score and its sequence number join that record like a
-    slider report, so a report lost or overtaken on the way never decides which value counts.
-    """
-
-    def __init__(self, *args, letters: list[str], lowest: int = 0, highest: int = 100, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.letters = letters
-        for letter in letters:
-            self.fields[f"score_{letter}"] = forms.IntegerField(min_value=lowest, max_value=highest)
-            self.fields[f"seq_{letter}"] = forms.IntegerField(
-                min_value=0, max_value=MAX_SEQ, required=False
-            )
-
-    def scores(self) -> dict[str, int]:
-        """``{letter: score}``; call after ``is_valid()``."""
-        return {x: self.cleaned_data[f"score_{x}"] for x in self.letters}
-
-    def sequences(self) -> dict[str, int]:
-        """``{letter: seq}`` of each score (0 where the page sent none); after ``is_valid()``."""
-        return {x: self.cleaned_data[f"seq_{x}"] or 0 for x in self.letters}
-
-    def messages(self) -> list[str]:
-        """Every error as one sentence that names the clip it is about."""
-        result = list(self.non_field_errors())
-        for field, errors in self.errors.items():
-            if field != "__all__":
-                kind, letter = field.split("_", 1)
-                what = "rating" if kind == "score" else "rating's report number"
-                result += [f"Clip {letter} {what}: {error}" for error in errors]
-        return result
-
-
-class PairAnswerForm(forms.Form):
-    """The one answer of a page of two clips: ``answer``, +2 (clip A, the left one, much
-    better) to -2 (clip B, the right one, much better), 0 for no preference or no difference."""
-
-    answer = forms.TypedChoiceField(
-        choices=[(str(v), str(v)) for v in (2, 1, 0, -1, -2)],
-        coerce=int,
-        error_messages={"required": "Please choose one of the five answers about the two clips."},
-    )
-
-    def messages(self) -> list[str]:
-        return [error for errors in self.errors.values() for error in errors]
 
 
 class PairAnswerReportForm(PairAnswerForm):

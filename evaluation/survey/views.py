@@ -22,6 +22,7 @@ from django.views.decorators.http import (
     require_safe,
 )
 
+from evaluation import actions
 from evaluation.lib import errors
 from evaluation.lib.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
 from evaluation.models import AttentionCheck, AttentionClip, PageView, Participant, viewing
@@ -42,12 +43,9 @@ from evaluation.survey.access import (
 from evaluation.survey.forms import (
     ClipEventForm,
     ConsentForm,
-    PageRatingForm,
-    PairAnswerForm,
     PairAnswerReportForm,
     duplicated_fields,
 )
-from evaluation.survey.questions import ACR_HIGHEST, ACR_LOWEST, question_for
 from evaluation.survey.ratelimits import limited
 
 ALREADY_SUBMITTED = "This page was already submitted; nothing was changed."
@@ -124,7 +122,7 @@ def entry(request, code):
     context = {
         "experiment": experiment,
         "form": form,
-        "question": question_for(experiment.design),
+        "question": experiment.design_kind.question,
         "pages": experiment.pages_per_participant(),  # as enrolment will draw them
         "minutes": experiment.expected_minutes(),
     }
@@ -144,7 +142,7 @@ def participant_home(request, code):
     if not experiment.admits(request.user):
         return _not_open(request, experiment)
     if participant.instructions_read_at is None:
-        context = {"participant": participant, "question": question_for(experiment.design)}
+        context = {"participant": participant, "question": experiment.design_kind.question}
         return render(request, "evaluation/instructions.html", context)
     position = participant.current_position()
     view = PageView.show(participant, position)  # the page's clock starts at its first showing
@@ -180,15 +178,17 @@ def submit_page(request, code, position):
     if refused := _duplicated_fields(request):
         return refused
     clips = participant.clips_at(position)
-    if participant.experiment.shows_pairs:
-        return _submit_pair(request, participant, position, clips)
-    form = _rating_form(request, participant.experiment, clips)
+    design = participant.experiment.design_kind
+    form = design.answer_form(request.POST, [letter for letter, _ in clips])
     if not form.is_valid():
         return _phrase_page(request, participant, position, form.messages(), status=400)
-    page = PageView.record_submit(participant, position, clips, form.scores(), form.sequences())
-    if refused := _refused(request, page, form.scores()):
+    page = design.submitted_record(PageView, participant, position, clips, form)
+    if refused := _refused(request, page, design.refusal_scores(form)):
         return _phrase_page(request, participant, position, refused, status=400)
-    _store(request, participant.store_page, position, clips, page, form.scores())
+    try:
+        actions.store_answer(participant, position, clips, page, form.stored())
+    except IntegrityError:  # a concurrent second submit won the race and stored the page
+        messages.info(request, ALREADY_SUBMITTED)
     return redirect(participant)
 
 
@@ -210,9 +210,10 @@ def clip_event(request, code, position, letter):
     if not form.is_valid():
         return errors.bad_request_page(request, " ".join(form.messages()))
     report = form.cleaned_data
-    if report["event"] == "slider" and participant.experiment.shows_pairs:
+    scale = participant.experiment.design_kind.rating_scale
+    if report["event"] == "slider" and scale is None:
         return errors.bad_request_page(request, "A page of two clips has no slider to report.")
-    lowest, highest = _scale(participant.experiment)
+    lowest, highest = scale or (0, 0)
     if report["event"] == "slider" and not lowest <= report["value"] <= highest:
         message = f"value: a rating on this page is {lowest} to {highest}."
         return errors.bad_request_page(request, message)
@@ -237,7 +238,7 @@ def page_answer(request, code, position):
     if not participant.experiment.admits(request.user):
         return _not_open(request, participant.experiment)
     view = page_on_show(participant, view, position)
-    if not participant.experiment.shows_pairs:
+    if participant.experiment.design_kind.rating_scale is not None:  # a score per clip
         return errors.bad_request_page(request, "This page has no answer about a pair of clips.")
     if refused := _duplicated_fields(request):
         return refused
@@ -290,7 +291,6 @@ def stimulus_media(request, token, kind):
 def _captions(clip) -> HttpResponse:
     """The clip's WebVTT track: the phrase's words for a stimulus, the instruction for an
     attention check, padded to one size for every clip of the phrase's page (as the clips are)."""
-    from renderer.instructions import instruction
     from stimuli import captions
 
     if isinstance(clip, AttentionCheck):  # stored before checks were padded per phrase
@@ -300,10 +300,10 @@ def _captions(clip) -> HttpResponse:
         check = clip.attention_check if isinstance(clip, AttentionClip) else None
     if not experiment.captions:
         return HttpResponse("No such media.", status=404, content_type="text/plain")
-    design = experiment.design
+    design = experiment.design_kind
 
     def told(c) -> str:
-        return captions.webvtt([(0.0, c.duration_s, instruction(c.instructed_score, design))])
+        return captions.webvtt([(0.0, c.duration_s, design.instruction(c.instructed_score))])
 
     tracks = [told(c) for c in experiment.attention_checks.all()]
     if phrase is not None:
@@ -317,33 +317,6 @@ def _captions(clip) -> HttpResponse:
     return response
 
 
-def _scale(experiment) -> tuple[int, int]:
-    """The lowest and highest score of a clip on ``experiment``'s pages: a slider's 0-100, or a
-    single-stimulus page's category (1-5)."""
-    if experiment.design == experiment.Design.ACR:
-        return ACR_LOWEST, ACR_HIGHEST
-    return 0, 100
-
-
-def _rating_form(request, experiment, clips) -> PageRatingForm:
-    """A page's scores, each on the design's scale (:func:`_scale`)."""
-    lowest, highest = _scale(experiment)
-    letters = [letter for letter, _ in clips]
-    return PageRatingForm(request.POST, letters=letters, lowest=lowest, highest=highest)
-
-
-def _submit_pair(request, participant, position, clips):
-    """Store a pair page's one answer once both clips count as watched."""
-    form = PairAnswerForm(request.POST)
-    if not form.is_valid():
-        return _phrase_page(request, participant, position, form.messages(), status=400)
-    page = PageView.record_of(participant, position, clips)
-    if refused := _refused(request, page, None):
-        return _phrase_page(request, participant, position, refused, status=400)
-    _store(request, participant.store_pair, position, clips, page, form.cleaned_data["answer"])
-    return redirect(participant)
-
-
 def _refused(request, page, scores) -> list[str]:
     """The viewing rule's refusals of ``page`` as sentences, each logged by its rule's name."""
     refused = viewing.refusals(page, scores)
@@ -354,16 +327,6 @@ def _refused(request, page, scores) -> list[str]:
     return [refusal.message for refusal in refused]
 
 
-def _store(request, store, *args) -> None:
-    """``store(*args)`` in a transaction; a concurrent second submit that won the race leaves
-    the page as it stored it."""
-    try:
-        with transaction.atomic():
-            store(*args)
-    except IntegrityError:
-        messages.info(request, ALREADY_SUBMITTED)
-
-
 def _enrol(request, experiment) -> Participant | None:
     """Enrol this browser, once: concurrent consents from one session all find the first one's
     participant (a database constraint decides). None when the Prolific id is taken."""
@@ -372,7 +335,7 @@ def _enrol(request, experiment) -> Participant | None:
     user_agent = request.headers.get("User-Agent", "")
     try:
         with transaction.atomic():
-            return Participant.enrol(experiment, ids, user_agent, browser_key=key)
+            return actions.enrol(experiment, ids, user_agent, browser_key=key)
     except IntegrityError:
         return experiment.participants.filter(browser_key=key).first()
 
@@ -406,36 +369,42 @@ def _phrase_page(request, participant, position, problems=(), status=200, view=N
     clips = participant.clips_at(position)
     page = view.record(clips) if view else PageView.record_of(participant, position, clips)
     viewed = page.viewed()
+    design = participant.experiment.design_kind
+    chosen = _chosen(request, design, page)
     context = {
         "participant": participant,
         "experiment": participant.experiment,
         "position": position,
+        "design": design,
         "clips": [
-            (x, stimulus, seen, viewed[x])
-            for (x, stimulus), seen in zip(clips, page.clips, strict=True)
+            (x, stimulus, seen, viewed[x], side)
+            for (x, stimulus), seen, side in zip(
+                clips, page.clips, design.sides or [""] * len(clips), strict=True
+            )
         ],
         "last_seq": page.last_seq,
         "every_clip_viewed": all(viewed.values()),
-        # A pair page's one answer is its own field: no clip of it is rated.
-        "every_clip_rated": participant.experiment.shows_pairs
-        or all(seen.slider is not None for seen in page.clips),
+        # A pair page's one answer is its own field: no clip of it is rated, the page answered.
+        "every_clip_rated": bool(chosen)
+        if design.rating_scale is None
+        else all(seen.slider is not None for seen in page.clips),
         "clock_scale": settings.SURVEY_VIEWING_CLOCK_SCALE,
         "own_link": request.build_absolute_uri(participant.get_absolute_url()),
         "errors": problems,
         "mute_clips": settings.SURVEY_MUTE_CLIPS,
         "captions": participant.experiment.captions,
-        "question": question_for(participant.experiment.design),
-        "chosen": _chosen(request, participant, page),
+        "question": design.question,
+        "chosen": chosen,
         "answer_seq": page.answer_seq,
     }
     return render(request, "evaluation/phrase.html", context, status=status)
 
 
-def _chosen(request, participant, page) -> str:
+def _chosen(request, design, page) -> str:
     """The pair page's answer to show chosen, as its radio's value: the one a refused Submit
     sent, else the one the server recorded last; "" for none (and on other designs' pages)."""
-    question = question_for(participant.experiment.design)
-    if question is None:
+    question = design.question
+    if question is None or design.rating_scale is not None:
         return ""
     sent = request.POST.get("answer", "") if request.method == "POST" else ""
     if sent in {str(value) for value, _ in question.answers}:

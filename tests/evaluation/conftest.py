@@ -2,6 +2,7 @@
 
 import pytest
 
+from evaluation import actions
 from tests.evaluation.media import make_clip_set
 
 
@@ -39,9 +40,7 @@ def participant(experiment):
     """A participant of ``experiment`` who has consented and read the instructions."""
     from django.utils import timezone
 
-    from evaluation.models import Participant
-
-    enrolled = Participant.enrol(experiment, {}, "pytest")
+    enrolled = actions.enrol(experiment, {}, "pytest")
     enrolled.instructions_read_at = timezone.now()
     enrolled.save()
     return enrolled

@@ -10,6 +10,7 @@ from django.core.files import File
 from django.core.files.storage import default_storage
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.models import (
     AttentionCheck,
     ClipEvent,
@@ -262,13 +263,11 @@ def finish_participants(
     ``PID<i>``, ``STUDY``, ``S<i>``)."""
     import numpy as np
 
-    from evaluation.models import Participant
-
     rng = np.random.default_rng(seed)
     ids = ids or (lambda i: {"prolific_pid": f"PID{i}", "study_id": "STUDY", "session_id": f"S{i}"})
     people = []
     for i in range(n):
-        person = Participant.enrol(experiment, ids(i), "pytest", seed=int(rng.integers(2**62)))
+        person = actions.enrol(experiment, ids(i), "pytest", seed=int(rng.integers(2**62)))
         person.instructions_read_at = timezone.now()
         person.save()
         for position in range(1, (pages or person.page_count) + 1):

@@ -79,9 +79,10 @@ def test_it_rejects_scores_outside_0_100(tmp_path, score):
     ],
 )
 def test_a_check_says_what_its_designs_page_asks(design, score, words):
-    from renderer.instructions import instruction, score_problem
+    from evaluation.designs import DESIGNS
 
-    assert instruction(score, design) == words and score_problem(score, design) is None
+    assert DESIGNS[design].instruction(score) == words
+    assert DESIGNS[design].score_problem(score) is None
 
 
 @pytest.mark.parametrize(
@@ -93,6 +94,6 @@ def test_a_check_says_what_its_designs_page_asks(design, score, words):
     ],
 )
 def test_a_score_a_design_cannot_ask_for_is_named(design, score, problem):
-    from renderer.instructions import score_problem
+    from evaluation.designs import DESIGNS
 
-    assert problem in score_problem(score, design)
+    assert problem in DESIGNS[design].score_problem(score)

@@ -9,6 +9,7 @@ import pytest
 
 from django.core.management import call_command
 
+from evaluation import actions
 from synthesis.cli import cli
 from tests.synthesis.recordings import TIMING_WRITERS, write_recording
 
@@ -38,7 +39,7 @@ def recordings(tmp_path):
 def test_a_folder_of_recordings_becomes_a_survey_that_serves_their_clips(
     recordings, tmp_path, settings, capsys, client
 ):
-    from evaluation.models import Experiment, Participant
+    from evaluation.models import Experiment
     from renderer.render import RenderSettings
     from stimuli.study import CONDITIONS, build
     from synthesis.corpus.store import Corpus
@@ -74,7 +75,7 @@ def test_a_folder_of_recordings_becomes_a_survey_that_serves_their_clips(
     (phrase,) = experiment.phrases.all()
     (test_utterance,) = Corpus.open(corpus).split("test")
     assert phrase.key == test_utterance.id and phrase.text == test_utterance.transcript
-    participant = Participant.enrol(experiment, {}, "ua")
+    participant = actions.enrol(experiment, {}, "ua")
     client.post(f"/p/{participant.code}/start/")
     page = client.get(participant.get_absolute_url())
     assert page.status_code == 200 and b"Phrase 1 / 1" in page.content

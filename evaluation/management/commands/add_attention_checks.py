@@ -28,7 +28,6 @@ from evaluation.clips.attention_checks import (
     phrase_lengths_s,
 )
 from evaluation.models import Experiment
-from renderer.instructions import score_problem
 
 
 class Command(BaseCommand):
@@ -60,13 +59,8 @@ class Command(BaseCommand):
         experiment = Experiment.objects.filter(slug=slug).first()
         if experiment is None:
             raise CommandError(f"no experiment with the slug {slug!r}")
-        if problems := [p for p in (score_problem(s, experiment.design) for s in scores) if p]:
+        if problems := experiment.design_kind.check_problems(experiment, scores):
             raise CommandError("; ".join(problems))
-        if experiment.design == Experiment.Design.MUSHRA and experiment.slider_start in scores:
-            raise CommandError(
-                f"{experiment.slider_start} is where the sliders start: a participant who keeps "
-                "the starting value would pass without reading the check"
-            )
         if render and duration_s is None and (short := self.short_phrases(experiment)):
             self.stderr.write(
                 f"Warning: {short} phrase(s) last under {MIN_READABLE_S:g} s; their checks are "
@@ -80,12 +74,12 @@ class Command(BaseCommand):
                             experiment,
                             score,
                             lambda seconds, score=score: self.render(
-                                score, Path(work), seconds, size_px, experiment.design
+                                score, Path(work), seconds, size_px, experiment
                             ),
                         )
                     else:
                         files = (
-                            self.render(score, Path(work), duration_s, size_px, experiment.design)
+                            self.render(score, Path(work), duration_s, size_px, experiment)
                             if render
                             else self.found(score, folder)
                         )
@@ -112,7 +106,7 @@ class Command(BaseCommand):
     def short_phrases(experiment) -> int:
         return sum(1 for s in phrase_lengths_s(experiment).values() if s < MIN_READABLE_S)
 
-    def render(self, score, work: Path, duration_s: float, size_px: int, design: str) -> dict:
+    def render(self, score, work: Path, duration_s: float, size_px: int, experiment) -> dict:
         from renderer.attention import render_attention_clip  # OpenGL: only when rendering
         from renderer.render import RenderSettings
 
@@ -124,7 +118,7 @@ class Command(BaseCommand):
                 duration_s=duration_s,
                 stem=f"attention-{score}-{round(duration_s * 1000)}ms",
                 settings=settings,
-                design=design,
+                words=experiment.design_kind.instruction(score),
             )
         except (ValueError, RuntimeError) as error:
             raise CommandError(f"rendering the check for {score} failed: {error}") from None

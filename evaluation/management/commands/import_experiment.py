@@ -7,6 +7,7 @@ from django.contrib.auth import get_user_model
 from django.core.management.base import BaseCommand, CommandError
 
 from evaluation.clips.importing import ImportRefused, import_experiment
+from evaluation.designs import DESIGNS
 from stimuli.manifest import ManifestError, read_manifest
 
 
@@ -39,7 +40,7 @@ class Command(BaseCommand):
             if owner is None or not owner.is_staff:
                 raise CommandError(f"--owner {options['owner']!r}: no staff account of that name")
         try:
-            spec = read_manifest(options["manifest"])
+            spec = read_manifest(options["manifest"], designs=DESIGNS)
             experiment = import_experiment(
                 spec, open_now=options["open"], replace=options["replace"]
             )

@@ -6,7 +6,7 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from evaluation.models import Experiment, Participant
+from evaluation.models import Participant
 from tests.evaluation.browser.conftest import FIRST_PK
 from tests.evaluation.browser.survey_steps import open_survey
 from tests.evaluation.browser.test_designs_survey import consent_and_start, watch
@@ -22,7 +22,7 @@ def checked(request, transactional_db, clips, live_server):
     experiment = build_experiment(
         clips, phrase_count=3 if design == "pairwise" else 1, first_pk=FIRST_PK, design=design
     )
-    add_attention_check(experiment, clips, 100 if design == Experiment.Design.PAIRWISE else 25)
+    add_attention_check(experiment, clips, 100 if design == "pairwise" else 25)
     return experiment
 
 
@@ -40,7 +40,7 @@ def test_the_consent_page_counts_the_pages_the_participant_goes_through(page, li
         letters = page.eval_on_selector_all(".clip", "cs => cs.map(c => c.dataset.letter)")
         for letter in letters:
             watch(page, letter)
-        if checked.shows_pairs:
+        if checked.design_kind.sides:
             page.get_by_label("Clip A better").check()
         else:
             page.get_by_label("Good").check()

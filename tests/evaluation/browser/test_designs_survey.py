@@ -6,7 +6,6 @@ import pytest
 from playwright.sync_api import expect
 
 from evaluation.models import (
-    Experiment,
     PageView,
     PairAnswer,
     Participant,
@@ -31,7 +30,7 @@ def designed(request, transactional_db, clips, live_server):
         clips, phrase_count=1 if design == "acr" else 2, first_pk=FIRST_PK, design=design,
         completion_url="https://app.prolific.com/submissions/complete?cc={code}",
     )  # fmt: skip
-    if design == Experiment.Design.APPROPRIATENESS:
+    if design == "appropriateness":
         add_mismatched_twins(experiment, clips)
     return experiment
 
@@ -64,7 +63,7 @@ def test_each_design_is_taken_to_its_end_page_with_the_mouse(page, live_server, 
     for position in range(1, pages + 1):
         expect(page.locator("#progress")).to_have_text(f"Page {position} / {pages}")
         letters = page.eval_on_selector_all(".clip", "cs => cs.map(c => c.dataset.letter)")
-        if designed.shows_pairs:
+        if designed.design_kind.sides:
             assert letters == ["A", "B"]
             better = "Clip A better" if designed.design == "pairwise" else "Clip A fits better"
             expect(page.get_by_label(better)).to_be_disabled()
@@ -88,7 +87,7 @@ def test_each_design_is_taken_to_its_end_page_with_the_mouse(page, live_server, 
     person = Participant.objects.get(prolific_pid="design-1")
     expect(page.locator("#completion-code")).to_have_text(person.completion_code)
     assert person.is_complete and Response.objects.count() == pages
-    if designed.shows_pairs:
+    if designed.design_kind.sides:
         answers = PairAnswer.objects.all()
         assert [a.answer for a in answers] == [1] * pages
         assert all(a.left_play_count == a.right_play_count == 1 for a in answers)
@@ -106,7 +105,7 @@ CHOSEN = {"pairwise": ("Clip B better", -1), "appropriateness": ("Clip B fits be
 def recorded_answer(experiment) -> int | None:
     """What the server recorded as the first page's answer: a pair page's answer, or the
     single-stimulus clip's category (kept as its slider value)."""
-    if experiment.shows_pairs:
+    if experiment.design_kind.sides:
         return PageView.objects.get(position=1).answer
     kept = SliderValue.objects.first()
     return None if kept is None else kept.value
@@ -118,7 +117,7 @@ def test_each_designs_answer_survives_a_reload(page, live_server, designed):
     label, value = CHOSEN[designed.design]
     open_survey(page, live_server, designed)
     consent_and_start(page)
-    for letter in ("A", "B") if designed.shows_pairs else ("A",):
+    for letter in ("A", "B") if designed.design_kind.sides else ("A",):
         watch(page, letter)
     page.get_by_label(label).check()
     wait_for_empty_outbox(page)
@@ -132,7 +131,11 @@ def test_each_designs_answer_survives_a_reload(page, live_server, designed):
     with page.expect_navigation():
         submit.click()
     expect(page.locator("#progress")).to_contain_text("Page 2 /")
-    stored = PairAnswer.objects.get().answer if designed.shows_pairs else Rating.objects.get().score
+    stored = (
+        PairAnswer.objects.get().answer
+        if designed.design_kind.sides
+        else Rating.objects.get().score
+    )
     assert stored == value
 
 
@@ -141,7 +144,7 @@ def test_a_pair_answer_lost_on_the_way_shows_after_a_reload_and_is_delivered(
 ):
     """An answer the server has, then a newer one whose report is lost: the reloaded page shows
     the newer one from its outbox, and the outbox's retry brings the server's record up to it."""
-    experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.PAIRWISE)
+    experiment = build_experiment(clips, phrase_count=2, design="pairwise")
     open_survey(page, live_server, experiment)
     consent_and_start(page)
     watch(page, "A")

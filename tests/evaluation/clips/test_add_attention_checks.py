@@ -7,8 +7,9 @@ import pytest
 
 from django.core.management import CommandError, call_command
 
+from evaluation import actions
 from evaluation.clips import attention_checks
-from evaluation.models import AttentionCheck, Participant
+from evaluation.models import AttentionCheck
 from renderer.video import probe_video
 
 
@@ -36,7 +37,7 @@ def test_it_renders_one_check_per_score(experiment):
 def test_participants_enrolled_afterwards_meet_every_check(experiment):
     run(experiment.slug, "--scores", "20", "80", "--render", "--duration-s", "0.2",
         "--size-px", "32")  # fmt: skip
-    person = Participant.enrol(experiment, {}, "pytest")
+    person = actions.enrol(experiment, {}, "pytest")
     assert sorted(person.attention_pages.values()) == sorted(
         experiment.attention_checks.values_list("pk", flat=True)
     )
@@ -82,7 +83,7 @@ def test_a_single_stimulus_check_is_rendered_with_its_category(experiment):
     experiment.design = "acr"
     experiment.save()
     run(experiment.slug, "--scores", "25", "--render", "--duration-s", "0.2", "--size-px", "32")
-    person = Participant.enrol(experiment, {}, "pytest")
+    person = actions.enrol(experiment, {}, "pytest")
     assert person.page_count == 3 * 4 + 1
     (position,) = person.attention_pages
     ((_, clip),) = person.clips_at(int(position))
@@ -119,7 +120,7 @@ def test_a_rendered_check_is_as_long_as_each_phrases_clips(experiment, clips):
         assert clip.duration_s == pytest.approx(frames / 25, abs=0.02)
         assert clip.mp4.size == clip.phrase.stimuli.first().mp4.size  # padded with its page
     assert check.frame_count == 25  # the median phrase's, for phrases added later
-    person = Participant.enrol(experiment, {}, "pytest", seed=3)
+    person = actions.enrol(experiment, {}, "pytest", seed=3)
     (position,) = person.attention_pages
     shown = [c for _, c in person.clips_at(int(position))]
     assert len({round(c.duration_s, 1) for c in shown}) == 1  # the check is as long as its page

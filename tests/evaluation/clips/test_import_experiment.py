@@ -6,7 +6,8 @@ import pytest
 
 from django.core.management import CommandError, call_command
 
-from evaluation.models import Condition, Experiment, Participant, Phrase, Response, Stimulus
+from evaluation import actions
+from evaluation.models import Condition, Experiment, Phrase, Response, Stimulus
 from tests.evaluation.factories import manifest_data, write_manifest
 
 pytestmark = pytest.mark.django_db
@@ -235,7 +236,7 @@ def test_replace_is_refused_once_the_experiment_has_responses(tmp_path, clips):
     path = write_manifest(tmp_path, manifest_data(clips))
     run_import(path, "--open")
     experiment = Experiment.objects.get()
-    participant = Participant.enrol(experiment, {}, "test")
+    participant = actions.enrol(experiment, {}, "test")
     Response.objects.create(participant=participant, phrase=experiment.phrases.first(), position=1)
     with pytest.raises(CommandError, match="already has responses"):
         run_import(path, "--replace")

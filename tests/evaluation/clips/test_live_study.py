@@ -9,6 +9,7 @@ import pytest
 
 from django.urls import reverse
 
+from evaluation import actions
 from evaluation.clips import readiness, store, tasks
 from evaluation.clips.intake import JobError
 from evaluation.clips.publishing import publish_phrase
@@ -24,7 +25,7 @@ pytestmark = pytest.mark.django_db
 def answered(clips):
     """An open MUSHRA experiment (3 phrases, an attention check) that someone has answered."""
     experiment = build_experiment(clips, phrase_count=3, attention_scores=(20,))
-    answer_first_page(Participant.enrol(experiment, {}, "pytest"))
+    answer_first_page(actions.enrol(experiment, {}, "pytest"))
     return experiment
 
 

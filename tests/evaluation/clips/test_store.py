@@ -10,9 +10,10 @@ import pytest
 from django.core.management import call_command
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.clips import store
 from evaluation.clips.attention_checks import add_check
-from evaluation.models import AttentionClip, Experiment, Participant, Stimulus
+from evaluation.models import AttentionClip, Experiment, Stimulus
 from renderer import padding
 from stimuli.manifest import PhraseSpec, StimulusSpec
 from tests.evaluation.factories import uneven_manifest_data, write_manifest
@@ -65,7 +66,7 @@ def test_the_check_a_participant_meets_is_served_at_its_pages_size(
     client, uneven_experiment, clips
 ):
     add_check(uneven_experiment, 20, check_files(clips))
-    person = Participant.enrol(uneven_experiment, {}, "pytest")
+    person = actions.enrol(uneven_experiment, {}, "pytest")
     person.instructions_read_at = timezone.now()
     person.save()
     (position,) = [int(p) for p in person.attention_pages]

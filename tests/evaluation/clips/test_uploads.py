@@ -7,9 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from evaluation import actions
 from evaluation.clips import readiness
 from evaluation.clips.uploads import UploadRejected, upload_clip, upload_zip
-from evaluation.models import Participant, Phrase, Response, Stimulus
+from evaluation.models import Phrase, Response, Stimulus
 from renderer.video import probe_video
 from tests.evaluation.factories import CONDITIONS
 from tests.evaluation.upload_media import (
@@ -319,7 +320,7 @@ def test_a_manifest_condition_with_another_role_is_refused(tmp_path, files, empt
 
 
 def test_the_stimuli_of_an_experiment_with_responses_are_not_changed(files, experiment, media_root):
-    participant = Participant.enrol(experiment, {}, "test")
+    participant = actions.enrol(experiment, {}, "test")
     Response.objects.create(participant=participant, phrase=experiment.phrases.first(), position=1)
     before = stored_files(media_root)
     problems = rejected(upload_clip, experiment, "utt-0000", "rnn", {"mp4": uploaded(files["a"])})

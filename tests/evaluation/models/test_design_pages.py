@@ -1,4 +1,4 @@
-"""The draw of each design's pages (ordering.design_pages and appropriateness.page_schedule):
+"""The draw of each design's pages (each design's draw_pages and appropriateness.page_schedule):
 balanced conditions and sides, matched with its own twin, every clip once, reproducible."""
 
 from collections import Counter
@@ -6,7 +6,8 @@ from collections import Counter
 import pytest
 
 from evaluation.analysis.appropriateness import page_schedule
-from evaluation.models import ordering
+from evaluation.designs import DESIGNS
+from evaluation.designs.base import check_pages
 
 PHRASES = list(range(100, 112))
 CONDITIONS = [1, 2, 3, 4]
@@ -37,7 +38,7 @@ def test_over_many_participants_every_condition_gets_the_extra_pages_alike():
 
 @pytest.mark.parametrize("seed", range(10))
 def test_an_appropriateness_page_shows_a_condition_and_its_own_twin(seed):
-    pages = ordering.design_pages("appropriateness", seed, PHRASES[:8], CONDITIONS, TWINS)
+    pages = DESIGNS["appropriateness"].draw_pages(seed, PHRASES[:8], CONDITIONS, TWINS)
     assert [p for p, _ in pages] == PHRASES[:8]
     for _, shown in pages:
         matched = [c for c in shown if c in TWINS]
@@ -46,7 +47,7 @@ def test_an_appropriateness_page_shows_a_condition_and_its_own_twin(seed):
 
 @pytest.mark.parametrize("seed", range(10))
 def test_a_pairwise_page_shows_two_different_compared_conditions(seed):
-    pages = ordering.design_pages("pairwise", seed, PHRASES, CONDITIONS, {})
+    pages = DESIGNS["pairwise"].draw_pages(seed, PHRASES, CONDITIONS, {})
     assert [p for p, _ in pages] == PHRASES
     assert all(len(set(shown)) == 2 and set(shown) <= set(CONDITIONS) for _, shown in pages)
     pairs = Counter(frozenset(shown) for _, shown in pages)
@@ -54,18 +55,18 @@ def test_a_pairwise_page_shows_two_different_compared_conditions(seed):
 
 
 def test_single_stimulus_pages_show_every_clip_of_the_phrases_once_in_a_drawn_order():
-    pages = ordering.design_pages("acr", 7, PHRASES[:3], CONDITIONS, {})
+    pages = DESIGNS["acr"].draw_pages(7, PHRASES[:3], CONDITIONS, {})
     assert sorted((p, c) for p, (c,) in pages) == [(p, c) for p in PHRASES[:3] for c in CONDITIONS]
     assert pages != sorted(pages)
-    assert pages == ordering.design_pages("acr", 7, PHRASES[:3], CONDITIONS, {})
-    assert pages != ordering.design_pages("acr", 8, PHRASES[:3], CONDITIONS, {})
+    assert pages == DESIGNS["acr"].draw_pages(7, PHRASES[:3], CONDITIONS, {})
+    assert pages != DESIGNS["acr"].draw_pages(8, PHRASES[:3], CONDITIONS, {})
 
 
 def test_a_design_without_pages_to_draw_is_refused():
     with pytest.raises(ValueError, match="mushra"):
-        ordering.design_pages("mushra", 1, PHRASES, CONDITIONS, {})
+        DESIGNS["mushra"].draw_pages(1, PHRASES, CONDITIONS, {})
     with pytest.raises(ValueError, match="mismatched twin"):
-        ordering.design_pages("appropriateness", 1, PHRASES, CONDITIONS, {})
+        DESIGNS["appropriateness"].draw_pages(1, PHRASES, CONDITIONS, {})
 
 
 @pytest.mark.parametrize("seed", range(10))
@@ -73,7 +74,7 @@ def test_a_design_without_pages_to_draw_is_refused():
 def test_each_check_gets_a_page_of_its_own_among_the_others(seed, design):
     phrases = PHRASES[:4]
     pages = [[p * 10, p * 10 + 1] if design == "pairwise" else [p * 10] for p in phrases]
-    out_phrases, out_pages, attention = ordering.check_pages(design, seed, phrases, pages, [7, 8])
+    out_phrases, out_pages, attention = check_pages(seed, phrases, pages, [7, 8], design != "acr")
     assert len(out_pages) == len(out_phrases) == 6
     assert sorted(attention.values()) == [7, 8]
     assert [p for i, p in enumerate(out_pages, 1) if str(i) not in attention] == pages
@@ -85,11 +86,11 @@ def test_each_check_gets_a_page_of_its_own_among_the_others(seed, design):
             assert len(others) == 1 and others[0] // 10 == phrase
         else:
             assert others == []
-    assert (out_phrases, out_pages) == ordering.check_pages(design, seed, phrases, pages, [7, 8])[
+    assert (out_phrases, out_pages) == check_pages(seed, phrases, pages, [7, 8], design != "acr")[
         :2
     ]
 
 
 def test_more_checks_than_pages_puts_one_on_each_page_at_most():
-    _, pages, attention = ordering.check_pages("acr", 3, [1, 2], [[10], [20]], [5, 6, 7])
+    _, pages, attention = check_pages(3, [1, 2], [[10], [20]], [5, 6, 7], partnered=False)
     assert len(attention) == 2 and len(pages) == 4

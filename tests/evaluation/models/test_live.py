@@ -3,6 +3,7 @@ draws (Phrase.objects.ready_for), and what a participant's pages keep once drawn
 
 import pytest
 
+from evaluation import actions
 from evaluation.models import (
     Condition,
     PageUnavailable,
@@ -29,14 +30,14 @@ def study(clips):
 
 
 def test_nothing_is_fixed_until_someone_answers(study):
-    Participant.enrol(study, {}, "pytest")
+    actions.enrol(study, {}, "pytest")
     assert live.fixed_phrase_ids(study) == set()
     assert live.refusal(study, ["utt-0000", "utt-0001", "utt-0002"]) is None
 
 
 def test_once_someone_answers_every_drawn_phrase_is_fixed_and_only_those(study):
-    first = Participant.enrol(study, {}, "pytest", seed=1)
-    second = Participant.enrol(study, {}, "pytest", seed=2)
+    first = actions.enrol(study, {}, "pytest", seed=1)
+    second = actions.enrol(study, {}, "pytest", seed=2)
     answer_first_page(first)
     drawn = set(first.phrase_order) | set(second.phrase_order)
     assert live.fixed_phrase_ids(study) == drawn
@@ -68,7 +69,7 @@ def test_enrolment_never_draws_a_phrase_whose_clips_are_not_all_there(study, cli
     assert study.phrases_per_participant_now() == 3  # the ready ones: what consent promises
     complete = set(Phrase.objects.ready_for(study).values_list("pk", flat=True))
     for seed in range(40):
-        person = Participant.enrol(study, {}, "pytest", seed=seed)
+        person = actions.enrol(study, {}, "pytest", seed=seed)
         assert set(person.phrase_order) == complete
         for position in range(1, person.page_count + 1):
             assert len(person.clips_at(position)) == 4
@@ -78,11 +79,11 @@ def test_no_phrase_ready_refuses_enrolment_naming_what_is_missing(clips):
     experiment = build_experiment(clips, phrase_count=1)
     experiment.phrases.get().stimuli.filter(condition__name="rnn").delete()
     with pytest.raises(ValueError, match="phrase 'utt-0000' has no clip of condition 'rnn'"):
-        Participant.enrol(experiment, {}, "pytest")
+        actions.enrol(experiment, {}, "pytest")
 
 
 def test_a_mushra_page_keeps_the_clips_drawn_at_enrolment(study, clips):
-    person = Participant.enrol(study, {}, "pytest")
+    person = actions.enrol(study, {}, "pytest")
     phrase = Phrase.objects.get(pk=person.phrase_order[0])
     drawn = [s.pk for s in phrase.stimuli.order_by("condition_id")]
     assert person.drawn_stimuli[0] == drawn
@@ -92,12 +93,12 @@ def test_a_mushra_page_keeps_the_clips_drawn_at_enrolment(study, clips):
     stored_stimulus(clips, phrase, extra)
     assert [clip.pk for _, clip in person.clips_at(1)] == before
     assert sorted(before) == drawn
-    newcomer = Participant.enrol(study, {}, "pytest", seed=person.order_seed)
+    newcomer = actions.enrol(study, {}, "pytest", seed=person.order_seed)
     assert len(newcomer.clips_at(1)) == 5
 
 
 def test_a_participant_stored_before_drawn_clips_were_kept_reads_the_phrase_live(study, clips):
-    person = Participant.enrol(study, {}, "pytest")
+    person = actions.enrol(study, {}, "pytest")
     Participant.objects.filter(pk=person.pk).update(drawn_stimuli=[])
     person.refresh_from_db()
     phrase = Phrase.objects.get(pk=person.phrase_order[0])
@@ -108,7 +109,7 @@ def test_a_participant_stored_before_drawn_clips_were_kept_reads_the_phrase_live
 
 
 def test_a_page_whose_clips_were_deleted_is_unavailable_not_a_server_error(study):
-    person = Participant.enrol(study, {}, "pytest")
+    person = actions.enrol(study, {}, "pytest")
     Stimulus.objects.filter(phrase_id=person.phrase_order[0]).delete()
     with pytest.raises(PageUnavailable, match=f"participant {person.code}: page 1 "):
         person.clips_at(1)
@@ -116,7 +117,7 @@ def test_a_page_whose_clips_were_deleted_is_unavailable_not_a_server_error(study
 
 
 def test_the_exported_letters_are_those_the_page_showed_from_its_drawn_clips(study, clips):
-    person = Participant.enrol(study, {}, "pytest")
+    person = actions.enrol(study, {}, "pytest")
     phrase = Phrase.objects.get(pk=person.phrase_order[0])
     extra = Condition.objects.create(experiment=study, name="extra", role="system")
     stored_stimulus(clips, phrase, extra)  # after enrolment: not on this participant's page

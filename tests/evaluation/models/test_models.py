@@ -4,6 +4,7 @@ import pytest
 
 from django.db import IntegrityError, transaction
 
+from evaluation import actions
 from evaluation.models import Participant, Rating, Response
 
 
@@ -44,15 +45,15 @@ def test_a_phrase_is_answered_once_per_participant(participant):
 
 
 def test_a_prolific_id_enrols_once_per_experiment_but_blank_ids_repeat(experiment):
-    Participant.enrol(experiment, {"prolific_pid": "P1"}, "ua")
-    Participant.enrol(experiment, {}, "ua")
-    Participant.enrol(experiment, {}, "ua")
+    actions.enrol(experiment, {"prolific_pid": "P1"}, "ua")
+    actions.enrol(experiment, {}, "ua")
+    actions.enrol(experiment, {}, "ua")
     with pytest.raises(IntegrityError), transaction.atomic():
-        Participant.enrol(experiment, {"prolific_pid": "P1"}, "ua")
+        actions.enrol(experiment, {"prolific_pid": "P1"}, "ua")
 
 
 def test_enrol_draws_an_order_over_every_phrase(experiment):
-    participant = Participant.enrol(experiment, {"study_id": "S"}, "x" * 900)
+    participant = actions.enrol(experiment, {"study_id": "S"}, "x" * 900)
     assert sorted(participant.phrase_order) == sorted(
         experiment.phrases.values_list("pk", flat=True)
     )
@@ -63,7 +64,7 @@ def test_enrol_draws_an_order_over_every_phrase(experiment):
 def test_phrases_per_participant_limits_the_pages(experiment):
     experiment.phrases_per_participant = 2
     experiment.save()
-    assert Participant.enrol(experiment, {}, "ua").page_count == 2
+    assert actions.enrol(experiment, {}, "ua").page_count == 2
 
 
 def test_the_clip_order_of_a_page_is_the_same_on_every_reload(participant):

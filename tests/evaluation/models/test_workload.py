@@ -1,10 +1,12 @@
-"""What the consent page promises (evaluation.models.workload): the pages counted as enrolment
+"""What the consent page promises (evaluation.designs.workload and each design's workload): the pages counted as enrolment
 draws them, in every design and with attention checks, and the time from the clips' lengths."""
 
 import pytest
 
-from evaluation.models import Experiment, Participant, ordering
-from evaluation.models.workload import ANSWER_S, INSTRUCTIONS_S, PLAYS_PER_CLIP, workload
+from evaluation import actions
+from evaluation.designs import DESIGNS
+from evaluation.designs.workload import ANSWER_S, INSTRUCTIONS_S, PLAYS_PER_CLIP
+from evaluation.models import Experiment
 from tests.evaluation.factories import add_attention_check, add_mismatched_twins, build_experiment
 
 
@@ -22,12 +24,12 @@ from tests.evaluation.factories import add_attention_check, add_mismatched_twins
 def test_it_counts_each_designs_pages_clips_and_answers(
     design, phrases, conditions, checks, pages, clips, answers
 ):
-    found = workload(design, phrases, conditions, checks)
+    found = DESIGNS[design].workload(phrases, conditions, checks)
     assert (found.pages, found.clips, found.answers) == (pages, clips, answers)
 
 
 def test_the_time_is_the_documented_formula_rounded_up_to_minutes():
-    found = workload("mushra", 9, 4, 2)  # 38 clips of 2.5 s, 38 answers
+    found = DESIGNS["mushra"].workload(9, 4, 2)  # 38 clips of 2.5 s, 38 answers
     seconds = INSTRUCTIONS_S + PLAYS_PER_CLIP * 38 * 2.5 + ANSWER_S * 38
     assert found.expected_s(2.5) == pytest.approx(seconds) == 60 + 190 + 190
     assert found.expected_minutes(2.5) == 8  # 440 s is 7.3 minutes: promised as 8
@@ -36,23 +38,21 @@ def test_the_time_is_the_documented_formula_rounded_up_to_minutes():
 def test_each_design_draws_as_many_pages_as_it_counts():
     for design in ("pairwise", "appropriateness", "acr"):
         for n in range(1, 7):
-            drawn = ordering.design_pages(
-                design, 7, list(range(n)), [1, 2, 3], {1: 11, 2: 12, 3: 13}
-            )
-            assert len(drawn) == ordering.design_page_count(design, n, 3)
+            drawn = DESIGNS[design].draw_pages(7, list(range(n)), [1, 2, 3], {1: 11, 2: 12, 3: 13})
+            assert len(drawn) == DESIGNS[design].page_count(n, 3)
 
 
 @pytest.mark.parametrize("design", ["mushra", "pairwise", "appropriateness", "acr"])
 @pytest.mark.parametrize("checks", [0, 1, 2])
 def test_a_participant_goes_through_the_pages_the_experiment_counts(db, clips, design, checks):
     experiment = build_experiment(clips, phrase_count=2, design=design)
-    if design == Experiment.Design.APPROPRIATENESS:
+    if design == "appropriateness":
         add_mismatched_twins(experiment, clips)
     score = {"mushra": 20, "acr": 25}.get(design, 100)
     for _ in range(checks):
         add_attention_check(experiment, clips, score)
     for seed in range(5):
-        person = Participant.enrol(experiment, {}, "pytest", browser_key=f"k{seed}", seed=seed)
+        person = actions.enrol(experiment, {}, "pytest", browser_key=f"k{seed}", seed=seed)
         assert person.page_count == experiment.pages_per_participant()
         assert len(person.attention_pages) == min(checks, experiment.pages_per_participant())
 

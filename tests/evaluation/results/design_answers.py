@@ -9,7 +9,8 @@ import numpy as np
 
 from django.utils import timezone
 
-from evaluation.models import PairAnswer, Participant, Rating, Response, Stimulus
+from evaluation import actions
+from evaluation.models import PairAnswer, Rating, Response, Stimulus
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
 # Bradley-Terry strengths of the study's conditions, and each one's chance of the matched clip
@@ -36,7 +37,7 @@ def answer(experiment, n: int, seed: int = 0, simulated: bool = False, pages=Non
     for i in range(n):
         ids = {"prolific_pid": f"PID{seed}-{i}", "study_id": "STUDY", "session_id": f"S{i}"}
         # Seeded, so that the pages drawn (and so the fits) are the same in every run.
-        person = Participant.enrol(experiment, ids, "pytest", seed=int(rng.integers(2**62)))
+        person = actions.enrol(experiment, ids, "pytest", seed=int(rng.integers(2**62)))
         person.simulated = simulated
         for position, clip_ids in enumerate(person.page_clips[:pages], start=1):
             clips = [Stimulus.objects.select_related("condition").get(pk=pk) for pk in clip_ids]

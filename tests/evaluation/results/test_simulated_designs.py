@@ -9,7 +9,7 @@ import pytest
 from django.core.management import CommandError, call_command
 
 from evaluation.analysis.population import Population
-from evaluation.models import Experiment, PageView, PairAnswer, Participant, Rating
+from evaluation.models import PageView, PairAnswer, Participant, Rating
 from evaluation.results import downloads
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
@@ -35,7 +35,7 @@ def every_page_counts(participant) -> bool:
 
 
 def test_simulated_pairwise_answers_recover_the_strengths_order(clips):
-    experiment = build_experiment(clips, phrase_count=6, design=Experiment.Design.PAIRWISE)
+    experiment = build_experiment(clips, phrase_count=6, design="pairwise")
     assert "SIMULATED" in simulate(experiment)
     people = Participant.objects.all()
     assert people.count() == 30 and all(p.simulated and p.is_complete for p in people)
@@ -48,7 +48,7 @@ def test_simulated_pairwise_answers_recover_the_strengths_order(clips):
 
 
 def test_simulated_appropriateness_answers_favour_the_matched_clip_as_set(clips):
-    experiment = build_experiment(clips, phrase_count=8, design=Experiment.Design.APPROPRIATENESS)
+    experiment = build_experiment(clips, phrase_count=8, design="appropriateness")
     add_mismatched_twins(experiment, clips)
     simulate(experiment, n=40)
     rows = experiment.pair_rows(EVERYONE)
@@ -59,7 +59,7 @@ def test_simulated_appropriateness_answers_favour_the_matched_clip_as_set(clips)
 
 
 def test_simulated_single_stimulus_ratings_are_categories_in_the_means_order(clips):
-    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.ACR)
+    experiment = build_experiment(clips, phrase_count=3, design="acr")
     simulate(experiment, n=20)
     assert Rating.objects.count() == 20 * 12
     assert set(Rating.objects.values_list("score", flat=True)) <= {1, 2, 3, 4, 5}
@@ -70,7 +70,7 @@ def test_simulated_single_stimulus_ratings_are_categories_in_the_means_order(cli
 
 
 def test_a_design_missing_its_clips_is_a_clear_error_and_adds_no_one(clips):
-    experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.APPROPRIATENESS)
+    experiment = build_experiment(clips, phrase_count=2, design="appropriateness")
     with pytest.raises(CommandError, match="needs a condition with a mismatched twin"):
         simulate(experiment, n=3)
     assert Participant.objects.count() == 0

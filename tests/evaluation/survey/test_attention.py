@@ -9,7 +9,9 @@ import pytest
 from django.db.models import ProtectedError
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.clips.attention_checks import add_check
+from evaluation.designs.base import attention_pages
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
@@ -17,7 +19,6 @@ from evaluation.models import (
     Participant,
     Rating,
     Stimulus,
-    ordering,
 )
 from evaluation.results import downloads
 from tests.evaluation.factories import build_experiment, finish_participants, watch_and_rate
@@ -44,7 +45,7 @@ def checked(db, clips, media_root):
 
 @pytest.fixture
 def person(checked):
-    enrolled = Participant.enrol(checked, {}, "pytest")
+    enrolled = actions.enrol(checked, {}, "pytest")
     enrolled.instructions_read_at = timezone.now()
     enrolled.save()
     return enrolled
@@ -54,27 +55,27 @@ def person(checked):
 
 
 def test_placement_is_the_same_for_the_same_seed():
-    assert ordering.attention_pages(7, 9, [3, 5]) == ordering.attention_pages(7, 9, [5, 3])
+    assert attention_pages(7, 9, [3, 5]) == attention_pages(7, 9, [5, 3])
 
 
 @pytest.mark.parametrize("seed", range(20))
 def test_each_check_lands_on_its_own_page(seed):
-    placed = ordering.attention_pages(seed, 9, [11, 12])
+    placed = attention_pages(seed, 9, [11, 12])
     assert sorted(placed.values()) == [11, 12] and len(set(placed)) == 2
     assert all(1 <= int(position) <= 9 for position in placed)
 
 
 def test_more_checks_than_pages_fill_every_page_once():
-    placed = ordering.attention_pages(1, 2, [1, 2, 3])
+    placed = attention_pages(1, 2, [1, 2, 3])
     assert sorted(placed) == ["1", "2"] and len(set(placed.values())) == 2
 
 
 def test_the_pages_differ_between_seeds():
-    assert len({tuple(ordering.attention_pages(seed, 9, [1])) for seed in range(40)}) > 3
+    assert len({tuple(attention_pages(seed, 9, [1])) for seed in range(40)}) > 3
 
 
 def test_no_checks_place_nothing():
-    assert ordering.attention_pages(1, 9, []) == {}
+    assert attention_pages(1, 9, []) == {}
 
 
 # --- the survey ---------------------------------------------------------------------------------

@@ -6,6 +6,7 @@ import pytest
 
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.models import Experiment, Participant
 
 
@@ -18,7 +19,7 @@ from evaluation.models import Experiment, Participant
 )
 def test_the_printed_bands_do_not_overlap(client, experiment, scale, ranges):
     Experiment.objects.filter(pk=experiment.pk).update(scale=scale)
-    participant = Participant.enrol(experiment, {}, "pytest")
+    participant = actions.enrol(experiment, {}, "pytest")
     for when in (None, timezone.now()):  # the instructions, then the first phrase page
         Participant.objects.filter(pk=participant.pk).update(instructions_read_at=when)
         page = client.get(participant.get_absolute_url()).content.decode()

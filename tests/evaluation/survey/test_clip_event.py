@@ -11,6 +11,7 @@ import pytest
 from django.test import Client
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.models import ClipEvent, Experiment, PageView, Participant, SliderValue
 from tests.evaluation.factories import build_experiment, honest_reports, post_report, watch_and_rate
 
@@ -89,7 +90,7 @@ def test_reports_out_of_order_duplicated_or_replayed_give_the_same_record(
 ):
     people = []
     for _ in range(2):
-        person = Participant.enrol(experiment, {}, "pytest")
+        person = actions.enrol(experiment, {}, "pytest")
         Participant.objects.filter(pk=person.pk).update(instructions_read_at=timezone.now())
         client.get(person.get_absolute_url())
         people.append(person)
@@ -156,7 +157,7 @@ def test_a_submitted_page_takes_no_more_reports(client, participant):
 
 
 def test_another_participants_page_on_show_is_not_this_ones(client, shown, experiment):
-    other = Participant.enrol(experiment, {}, "ua")
+    other = actions.enrol(experiment, {}, "ua")
     Participant.objects.filter(pk=other.pk).update(instructions_read_at=timezone.now())
     assert report(client, other, **START).status_code == 404  # never shown to them
     assert not ClipEvent.objects.exists()
@@ -193,8 +194,8 @@ def test_a_position_no_page_can_have_is_404(client, shown, position):
 @pytest.fixture
 def acr_shown(client, db, clips):
     """A participant of a single-stimulus (ACR) experiment with page 1 on show."""
-    experiment = build_experiment(clips, phrase_count=1, design=Experiment.Design.ACR)
-    person = Participant.enrol(experiment, {}, "pytest")
+    experiment = build_experiment(clips, phrase_count=1, design="acr")
+    person = actions.enrol(experiment, {}, "pytest")
     Participant.objects.filter(pk=person.pk).update(instructions_read_at=timezone.now())
     client.get(person.get_absolute_url())
     return person

@@ -7,16 +7,16 @@ import pytest
 
 from django.utils import timezone
 
+from evaluation import actions
+from evaluation.designs.base import PAIR_CHECK_SCORE
 from evaluation.models import (
     AttentionAnswer,
     AttentionCheck,
-    Experiment,
     PairAnswer,
     Participant,
     Rating,
     Response,
 )
-from renderer.instructions import PAIR_CHECK_SCORE
 from tests.evaluation.factories import (
     add_attention_check,
     add_mismatched_twins,
@@ -26,7 +26,7 @@ from tests.evaluation.factories import (
 
 
 def enrolled(experiment) -> Participant:
-    person = Participant.enrol(experiment, {}, "pytest")
+    person = actions.enrol(experiment, {}, "pytest")
     person.instructions_read_at = timezone.now()
     person.save()
     return person
@@ -38,19 +38,19 @@ def submit(client, participant, position, data):
 
 @pytest.fixture
 def pairwise(db, clips):
-    return build_experiment(clips, phrase_count=6, design=Experiment.Design.PAIRWISE)
+    return build_experiment(clips, phrase_count=6, design="pairwise")
 
 
 @pytest.fixture
 def appropriateness(db, clips):
-    experiment = build_experiment(clips, phrase_count=4, design=Experiment.Design.APPROPRIATENESS)
+    experiment = build_experiment(clips, phrase_count=4, design="appropriateness")
     add_mismatched_twins(experiment, clips)
     return experiment
 
 
 @pytest.fixture
 def acr(db, clips):
-    return build_experiment(clips, phrase_count=2, design=Experiment.Design.ACR)
+    return build_experiment(clips, phrase_count=2, design="acr")
 
 
 def test_a_pairwise_participant_gets_a_page_per_phrase_with_two_conditions_of_it(pairwise):
@@ -131,7 +131,7 @@ def test_a_pair_page_shows_its_question_and_no_slider(client, pairwise):
 def test_the_instructions_and_consent_say_what_a_pair_page_asks(client, pairwise):
     consent = " ".join(client.get(f"/s/{pairwise.code}/").content.decode().split())
     assert "6 pages" in consent and "Page 1 / 6" in consent
-    person = Participant.enrol(pairwise, {}, "pytest")
+    person = actions.enrol(pairwise, {}, "pytest")
     instructions = " ".join(client.get(person.get_absolute_url()).content.decode().split())
     assert "Clip A much better" in instructions and "0 to 100" not in instructions
 
@@ -202,14 +202,14 @@ def test_a_single_stimulus_page_offers_five_categories(client, acr):
 
 
 def test_a_phrase_missing_a_clip_is_never_drawn(client, clips, db):
-    experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.ACR)
+    experiment = build_experiment(clips, phrase_count=2, design="acr")
     experiment.phrases.get(key="utt-0001").stimuli.filter(condition__name="rnn").delete()
     person = enrolled(experiment)
     assert person.phrase_order == [experiment.phrases.get(key="utt-0000").pk] * 4
 
 
 def test_a_missing_clip_is_named_when_a_pilot_cannot_enrol(client, clips, db):
-    experiment = build_experiment(clips, phrase_count=1, design=Experiment.Design.ACR)
+    experiment = build_experiment(clips, phrase_count=1, design="acr")
     experiment.phrases.get(key="utt-0000").stimuli.filter(condition__name="rnn").delete()
     response = client.post(f"/s/{experiment.code}/", {"consent": "on"})  # every clip is shown
     assert response.status_code == 503
@@ -220,7 +220,7 @@ def test_a_missing_clip_is_named_when_a_pilot_cannot_enrol(client, clips, db):
 
 
 def test_a_design_missing_a_clip_cannot_enrol_and_says_so(client, clips, db):
-    experiment = build_experiment(clips, phrase_count=2, design=Experiment.Design.APPROPRIATENESS)
+    experiment = build_experiment(clips, phrase_count=2, design="appropriateness")
     response = client.post(f"/s/{experiment.code}/", {"consent": "on"})
     assert response.status_code == 503
     assert "needs a condition with a mismatched twin" in response.content.decode()
@@ -237,7 +237,7 @@ def check_page(person) -> int:
 
 
 def test_a_pair_designs_check_is_a_page_of_its_own_with_a_clip_of_its_phrase(clips, db):
-    experiment = build_experiment(clips, phrase_count=4, design=Experiment.Design.PAIRWISE)
+    experiment = build_experiment(clips, phrase_count=4, design="pairwise")
     check = add_attention_check(experiment, clips, PAIR_CHECK_SCORE)
     person = enrolled(experiment)
     assert person.page_count == 5
@@ -255,7 +255,7 @@ def test_a_pair_designs_check_is_a_page_of_its_own_with_a_clip_of_its_phrase(cli
 
 @pytest.mark.parametrize("toward_check, score", [(2, 100), (1, 75), (-2, 0)])
 def test_a_pair_checks_answer_is_read_from_its_side(client, clips, db, toward_check, score):
-    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.PAIRWISE)
+    experiment = build_experiment(clips, phrase_count=3, design="pairwise")
     add_attention_check(experiment, clips, PAIR_CHECK_SCORE)
     person = enrolled(experiment)
     position = check_page(person)
@@ -273,7 +273,7 @@ def test_a_pair_checks_answer_is_read_from_its_side(client, clips, db, toward_ch
 
 
 def test_a_single_stimulus_check_stores_its_category_on_the_checks_scale(client, clips, db):
-    experiment = build_experiment(clips, phrase_count=1, design=Experiment.Design.ACR)
+    experiment = build_experiment(clips, phrase_count=1, design="acr")
     add_attention_check(experiment, clips, 25)  # "Answer: Poor"
     person = enrolled(experiment)
     assert person.page_count == 5
@@ -291,7 +291,7 @@ def test_the_report_of_a_pair_design_says_what_its_checks_found(client, clips, d
     from evaluation.analysis.population import Population
     from evaluation.results import downloads
 
-    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.PAIRWISE)
+    experiment = build_experiment(clips, phrase_count=3, design="pairwise")
     add_attention_check(experiment, clips, PAIR_CHECK_SCORE)
     person = enrolled(experiment)
     position = check_page(person)

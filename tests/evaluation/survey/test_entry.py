@@ -30,7 +30,7 @@ def test_the_consent_page_counts_phrases_as_the_pages_do_and_says_how_to_come_ba
 def test_the_consent_page_counts_each_attention_checks_page_and_the_time(client, db, clips):
     from tests.evaluation.factories import add_attention_check, build_experiment
 
-    experiment = build_experiment(clips, phrase_count=3, design=Experiment.Design.PAIRWISE)
+    experiment = build_experiment(clips, phrase_count=3, design="pairwise")
     add_attention_check(experiment, clips, 100)
     content = " ".join(client.get(entry_url(experiment)).content.decode().split())
     assert "on each of 4 pages, numbered &ldquo;Page 1 / 4&rdquo;" in content

@@ -8,6 +8,7 @@ import pytest
 from django.db import connections
 from django.test import Client
 
+from evaluation import actions
 from evaluation.models import Participant
 from evaluation.survey.access import SESSION_KEY
 
@@ -55,7 +56,7 @@ def test_a_finished_prolific_id_with_another_session_is_refused(experiment, prol
 def test_opening_another_participants_link_does_not_move_the_session(client, experiment):
     client.post(entry(experiment), {"consent": "on"})
     mine = Participant.objects.get()
-    other = Participant.enrol(experiment, {}, "elsewhere")
+    other = actions.enrol(experiment, {}, "elsewhere")
     client.get(other.get_absolute_url())
     assert client.session[SESSION_KEY][experiment.code] == mine.code
     response = client.get(entry(experiment))

@@ -9,6 +9,7 @@ import pytest
 from django.test import Client
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.models import Experiment, PageView, PairAnswer, Participant
 from tests.evaluation.factories import add_mismatched_twins, build_experiment, watch_and_rate
 
@@ -17,13 +18,13 @@ from tests.evaluation.factories import add_mismatched_twins, build_experiment, w
 def pair_experiment(request, db, clips):
     """An open experiment of each design whose pages are two clips."""
     experiment = build_experiment(clips, phrase_count=2, design=request.param)
-    if request.param == Experiment.Design.APPROPRIATENESS:
+    if request.param == "appropriateness":
         add_mismatched_twins(experiment, clips)
     return experiment
 
 
 def enrolled(experiment) -> Participant:
-    person = Participant.enrol(experiment, {}, "pytest")
+    person = actions.enrol(experiment, {}, "pytest")
     Participant.objects.filter(pk=person.pk).update(instructions_read_at=timezone.now())
     person.refresh_from_db()
     return person

@@ -2,12 +2,13 @@
 
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.models import ClipEvent, Experiment, PageView, Participant, SliderValue
 from tests.evaluation.factories import build_experiment, watch_and_rate
 
 
 def test_it_shows_the_instructions_with_the_score_bands_first(client, experiment):
-    participant = Participant.enrol(experiment, {}, "ua")
+    participant = actions.enrol(experiment, {}, "ua")
     response = client.get(participant.get_absolute_url())
     assert response.status_code == 200
     content = response.content.decode()
@@ -67,7 +68,7 @@ def test_the_page_shows_the_clips_in_the_participants_order(client, participant)
 
 def test_the_page_names_no_condition_and_no_database_id(client, db, clips):
     experiment = build_experiment(clips, slug="distinct-ids", first_pk=7000)
-    participant = Participant.enrol(experiment, {}, "ua")
+    participant = actions.enrol(experiment, {}, "ua")
     Participant.objects.filter(pk=participant.pk).update(instructions_read_at=timezone.now())
     content = client.get(participant.get_absolute_url()).content.decode()
     for name in ("ground_truth", "random_rnn", "encoder_decoder", "rnn", "reference"):

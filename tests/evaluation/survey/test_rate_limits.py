@@ -21,6 +21,7 @@ import redis
 from django.test import Client
 from django.utils import timezone
 
+from evaluation import actions
 from evaluation.models import ClipEvent, PageView, Participant, Response
 from evaluation.survey.ratelimits import address_behind_proxy
 from tests.evaluation.factories import add_attention_check, build_experiment, ratings_post
@@ -135,7 +136,7 @@ def test_other_participants_behind_the_same_address_are_not_limited(
     for _ in range(participant_limit + 1):
         first.get(participant.get_absolute_url())
     assert first.get(participant.get_absolute_url()).status_code == 429
-    other = Participant.enrol(experiment, {}, "pytest")
+    other = actions.enrol(experiment, {}, "pytest")
     assert second.get(other.get_absolute_url()).status_code == 200
 
 
@@ -248,7 +249,7 @@ def status_of(url: str) -> int:
 @pytest.mark.slow
 def test_the_limit_holds_across_two_server_processes(transactional_db, clips, settings, tmp_path):
     experiment = build_experiment(clips, phrase_count=1)
-    participant = Participant.enrol(experiment, {}, "pytest")
+    participant = actions.enrol(experiment, {}, "pytest")
     ports = [free_port(), free_port()]
     env = {
         **os.environ,

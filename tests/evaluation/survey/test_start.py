@@ -1,10 +1,10 @@
 """/p/<code>/start/: the participant has read the instructions."""
 
-from evaluation.models import Participant
+from evaluation import actions
 
 
 def test_it_records_the_instructions_as_read_and_goes_on(client, experiment):
-    participant = Participant.enrol(experiment, {}, "ua")
+    participant = actions.enrol(experiment, {}, "ua")
     response = client.post(f"/p/{participant.code}/start/")
     assert response.status_code == 302 and response.url == participant.get_absolute_url()
     participant.refresh_from_db()

@@ -1,15 +1,13 @@
 """What the consent page promises before anyone enrols: the pages a participant will see, and how
 long they take, from the experiment's settings and its clips' lengths.
 
-Plain functions over plain numbers. The page count follows enrolment's own rules
-(:func:`ordering.design_page_count`, :func:`ordering.checks_placed`), so the count promised is
-the count shown; the time is an estimate, by the formula in docs/running-a-study.md.
+Plain arithmetic over plain numbers. Each design counts its pages by enrolment's own rules
+(:meth:`evaluation.designs.base.Design.workload`), so the count promised is the count shown; the
+time is an estimate, by the formula in docs/running-a-study.md.
 """
 
 import math
 from dataclasses import dataclass
-
-from evaluation.models import ordering
 
 # A clip is played to its end at least once (the viewing rule) and, on average, replayed once to
 # compare it with the others.
@@ -36,19 +34,9 @@ class Workload:
         return max(1, math.ceil(self.expected_s(mean_clip_s) / 60))
 
 
-def workload(design: str, phrase_count: int, condition_count: int, check_count: int) -> Workload:
-    """A participant's pages, clips and answers in ``design`` (a value of Experiment.Design) with
-    ``phrase_count`` phrases, ``condition_count`` compared conditions and ``check_count``
-    attention checks.
-
-    MUSHRA shows a check as one more clip on a page; the other designs give each check a page of
-    its own (a pair page: the check and one other clip; a single-stimulus page: the check alone).
-    """
-    pages = ordering.design_page_count(design, phrase_count, condition_count)
-    checks = ordering.checks_placed(check_count, pages)
-    if design == "mushra":
-        clips = pages * condition_count + checks
-        return Workload(pages=pages, clips=clips, answers=clips)
-    per_page = 2 if design in ("pairwise", "appropriateness") else 1
-    pages += checks
-    return Workload(pages=pages, clips=pages * per_page, answers=pages)
+def checks_placed(check_count: int, page_count: int) -> int:
+    """How many of ``check_count`` attention checks a participant with ``page_count`` pages meets:
+    one a page (MUSHRA) or a page of its own after one of those pages (the other designs), so as
+    many as there are pages at most. Enrolment and the count the consent page promises both ask
+    this."""
+    return min(check_count, page_count)
