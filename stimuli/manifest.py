@@ -105,16 +105,17 @@ def read_manifest(path: Path, designs: Collection[str] | None = None) -> Manifes
     return _check(data, path, designs)
 
 
-def write_manifest(path: Path, spec: ManifestSpec) -> Path:
+def write_manifest(path: Path, spec: ManifestSpec, designs: Collection[str] | None = None) -> Path:
     """Write ``spec`` as the manifest ``path`` (see :func:`manifest_dict`); returns ``path``.
 
-    The result is checked as :func:`read_manifest` checks it, files included, before anything is
+    The result is checked as :func:`read_manifest` checks it (``designs`` as there), files
+    included, before anything is
     written: ManifestError lists every problem and leaves ``path`` as it was. The file is
     replaced in one step, so a reader never sees half of it.
     """
     path = Path(path)
     data = manifest_dict(spec, path.parent)
-    _check(data, path)
+    _check(data, path, designs)
     partial = path.with_name(f".{path.name}.part")
     partial.write_text(json.dumps(data, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
     os.replace(partial, path)

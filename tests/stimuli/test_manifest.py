@@ -165,6 +165,11 @@ def overlapping_timings(spec):
     return "phrases[0].timings[1]: times must be in order and non-overlapping"
 
 
+# The design keys a caller allows (the app passes evaluation.designs.DESIGNS'; the library knows
+# none of its own).
+DESIGN_KEYS = ("mushra", "pairwise", "appropriateness", "acr")
+
+
 def bad_design(spec):
     spec.design = "likert"
     return "design: must be one of mushra, pairwise, appropriateness, acr, got 'likert'"
@@ -198,13 +203,13 @@ def test_the_writer_refuses_what_the_reader_refuses_and_writes_nothing(folder, a
     expected = spoil(spec)
     path = folder / "manifest.json"
     with pytest.raises(ManifestError) as written:
-        write_manifest(path, spec)
+        write_manifest(path, spec, DESIGN_KEYS)
     assert any(problem.startswith(expected) for problem in written.value.problems)
     assert not path.exists() and not list(folder.glob(".*"))
 
     path.write_text(json.dumps(manifest_dict(spec, folder)))
     with pytest.raises(ManifestError) as read:
-        read_manifest(path)
+        read_manifest(path, DESIGN_KEYS)
     assert read.value.problems == written.value.problems
 
 
