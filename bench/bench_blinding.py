@@ -97,31 +97,43 @@ def readings(path: Path) -> dict[str, object]:
     }
 
 
-def decoded_byte_counts(paths: list[Path]) -> list[int]:
-    """Chromium's ``webkitVideoDecodedByteCount`` for each file after a whole muted play."""
-    from playwright.sync_api import sync_playwright
-
+def decoded_byte_counts(paths: list[Path], browser=None) -> list[int]:
+    """Chromium's ``webkitVideoDecodedByteCount`` for each file after a whole muted play, in
+    ``browser`` (a Playwright Chromium; one is launched when None). A test passes the suite's
+    session browser: Playwright's sync API cannot start twice in one thread."""
     root = Path(os.path.commonpath([p.parent for p in paths]))
     handler = functools.partial(_QuietHandler, directory=str(root))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     base = f"http://127.0.0.1:{server.server_port}"
-    args = ["--headless", "--no-sandbox", "--disable-gpu", "--mute-audio"]
-    args += ["--autoplay-policy=no-user-gesture-required"]
     try:
+        if browser is not None:
+            return _play_each(browser, base, root, paths)
+        from playwright.sync_api import sync_playwright
+
+        args = ["--headless", "--no-sandbox", "--disable-gpu", "--mute-audio"]
+        args += ["--autoplay-policy=no-user-gesture-required"]
         with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=args)
-            page = browser.new_page()
-            page.goto(f"{base}/")
-            counts = []
-            for path in paths:
-                url = f"{base}/{path.relative_to(root).as_posix()}"
-                counts.append(page.evaluate(_PLAY_WHOLE, url))
-            browser.close()
+            launched = playwright.chromium.launch(executable_path=CHROMIUM, args=args)
+            try:
+                return _play_each(launched, base, root, paths)
+            finally:
+                launched.close()
     finally:
         server.shutdown()
         server.server_close()
-    return counts
+
+
+def _play_each(browser, base: str, root: Path, paths: list[Path]) -> list[int]:
+    context = browser.new_context()
+    try:
+        page = context.new_page()
+        page.goto(f"{base}/")
+        return [
+            page.evaluate(_PLAY_WHOLE, f"{base}/{p.relative_to(root).as_posix()}") for p in paths
+        ]
+    finally:
+        context.close()
 
 
 _PLAY_WHOLE = """async (url) => {

@@ -10,6 +10,26 @@ import pytest
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 
+CHROMIUM_PATH = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--no-first-run", "--autoplay-policy=no-user-gesture-required",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Debian's Chromium through Playwright's sync API, one per test process: the sync API runs
+    an event loop in its thread and cannot be started twice there, so every test that drives a
+    browser (the survey's and the renderer's) shares this one."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        chromium = playwright.chromium.launch(executable_path=CHROMIUM_PATH, args=CHROMIUM_ARGS)
+        yield chromium
+        chromium.close()
+
+
 @pytest.fixture
 def seed():
     """Seed Python, NumPy and (when installed) PyTorch; returns the seed."""

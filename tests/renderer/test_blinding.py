@@ -57,11 +57,15 @@ def test_the_webms_are_equal_on_the_wire_and_stripped_but_not_by_their_blocks(cl
 
 
 @pytest.mark.browser
-def test_chromium_decodes_as_many_bytes_of_each_mp4_but_not_of_each_webm(clips):
+def test_chromium_decodes_as_many_bytes_of_each_mp4_but_not_of_each_webm(clips, browser):
     names = list(clips)
-    mp4 = decoded_byte_counts([clips[name]["mp4"] for name in names])
+    mp4 = decoded_byte_counts([clips[name]["mp4"] for name in names], browser)
     assert len(set(mp4)) == 1 and mp4[0] == readings(clips["still"]["mp4"])["samples"]
     webm = dict(
-        zip(names, decoded_byte_counts([clips[name]["webm"] for name in names]), strict=False)
+        zip(
+            names,
+            decoded_byte_counts([clips[name]["webm"] for name in names], browser),
+            strict=False,
+        )
     )
     assert webm["still"] < webm["walk"]
