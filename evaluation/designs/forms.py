@@ -68,3 +68,39 @@ class PairAnswerForm(forms.Form):
 
     def messages(self) -> list[str]:
         return [error for errors in self.errors.values() for error in errors]
+
+
+class PageRankingForm(PageRatingForm):
+    """The ranks of one ranking page: ``score_X``, clip X's rank (1 the best .. k the worst, k
+    the page's clips), and ``seq_X`` as in :class:`PageRatingForm`. Valid only when the ranks
+    are each of 1..k once: a page with a rank given twice or left out is refused whole."""
+
+    def __init__(self, *args, letters: list[str], **kwargs):
+        super().__init__(*args, letters=letters, lowest=1, highest=len(letters), **kwargs)
+
+    def clean(self):
+        cleaned = super().clean()
+        ranks = {x: cleaned[f"score_{x}"] for x in self.letters if f"score_{x}" in cleaned}
+        if len(ranks) < len(self.letters):
+            return cleaned  # a rank missing or out of range: its field's error says so
+        count = len(self.letters)
+        shared = {
+            rank: [x for x, r in ranks.items() if r == rank] for rank in sorted(set(ranks.values()))
+        }
+        problems = [
+            f"rank {rank} is given to clips {', '.join(xs[:-1])} and {xs[-1]}"
+            for rank, xs in shared.items()
+            if len(xs) > 1
+        ]
+        unused = [str(rank) for rank in range(1, count + 1) if rank not in shared]
+        if problems:
+            problems.append(f"no clip is ranked {', '.join(unused)}")
+            raise forms.ValidationError(
+                f"Give each clip a different rank, 1 (best) to {count} (worst): "
+                + "; ".join(problems)
+                + "."
+            )
+        return cleaned
+
+    def messages(self) -> list[str]:
+        return [m.replace(" rating", " rank") for m in super().messages()]
