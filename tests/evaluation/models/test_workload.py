@@ -19,6 +19,8 @@ from tests.evaluation.factories import add_attention_check, add_mismatched_twins
         ("appropriateness", 4, 4, 2, 6, 12, 6),
         ("acr", 2, 4, 1, 9, 9, 9),  # a page per clip, and the check's
         ("acr", 1, 2, 0, 2, 2, 2),
+        ("ranking", 3, 4, 1, 3, 13, 13),  # as MUSHRA: a check is one more clip ranked
+        ("ranking", 2, 3, 0, 2, 6, 6),
     ],
 )
 def test_it_counts_each_designs_pages_clips_and_answers(
@@ -42,7 +44,7 @@ def test_each_design_draws_as_many_pages_as_it_counts():
             assert len(drawn) == DESIGNS[design].page_count(n, 3)
 
 
-@pytest.mark.parametrize("design", ["mushra", "pairwise", "appropriateness", "acr"])
+@pytest.mark.parametrize("design", list(DESIGNS))
 @pytest.mark.parametrize("checks", [0, 1, 2])
 def test_a_participant_goes_through_the_pages_the_experiment_counts(db, clips, design, checks):
     experiment = build_experiment(clips, phrase_count=2, design=design)

@@ -1,6 +1,7 @@
 """Experiments of the designs beyond MUSHRA with answers stored straight in the database: the
 participants enrol as the survey enrols them (each page's clips drawn), then each page's
-Response with its PairAnswer (two clips) or its Rating (one clip, ACR). SIMULATED answers with
+Response with its PairAnswer (two clips), its Rating (one clip, ACR) or a Rating per clip with
+its rank (ranking, Plackett-Luce from the strengths below). SIMULATED answers with
 known preferences, for the results tests; the survey's own pages are tested elsewhere."""
 
 import math
@@ -10,7 +11,7 @@ import numpy as np
 from django.utils import timezone
 
 from evaluation import actions
-from evaluation.models import PairAnswer, Rating, Response, Stimulus
+from evaluation.models import PairAnswer, Rating, Response
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
 # Bradley-Terry strengths of the study's conditions, and each one's chance of the matched clip
@@ -39,12 +40,15 @@ def answer(experiment, n: int, seed: int = 0, simulated: bool = False, pages=Non
         # Seeded, so that the pages drawn (and so the fits) are the same in every run.
         person = actions.enrol(experiment, ids, "pytest", seed=int(rng.integers(2**62)))
         person.simulated = simulated
-        for position, clip_ids in enumerate(person.page_clips[:pages], start=1):
-            clips = [Stimulus.objects.select_related("condition").get(pk=pk) for pk in clip_ids]
+        for position in range(1, person.page_count + 1)[:pages]:
+            clips = [clip for _, clip in person.clips_at(position)]  # as the page shows them
             response = Response.objects.create(
                 participant=person, phrase=clips[0].phrase, position=position,
                 time_on_page_s=float(rng.uniform(5, 20)),
             )  # fmt: skip
+            if experiment.design == "ranking":
+                _rank(response, clips, rng)
+                continue
             if len(clips) == 1:
                 score = int(np.clip(round(MOS[clips[0].condition.name] + rng.normal(0, 0.8)), 1, 5))
                 Rating.objects.create(
@@ -57,11 +61,21 @@ def answer(experiment, n: int, seed: int = 0, simulated: bool = False, pages=Non
                 answer=_pair_answer(experiment, clips, rng), left_play_count=1,
                 left_seconds_played=1.0, right_play_count=2, right_seconds_played=2.0,
             )  # fmt: skip
-        person.pages_done = len(person.page_clips[:pages])
+        person.pages_done = len(range(person.page_count)[:pages])
         person.completed_at = timezone.now() if pages is None else None
         person.save()
         people.append(person)
     return people
+
+
+def _rank(response, clips, rng) -> None:
+    """A Rating per clip whose score is its rank: a Plackett-Luce order of ``STRENGTHS``."""
+    drawn = [STRENGTHS[clip.condition.name] + rng.gumbel() for clip in clips]
+    order = sorted(range(len(clips)), key=lambda i: -drawn[i])
+    for rank, i in enumerate(order, start=1):
+        Rating.objects.create(
+            response=response, stimulus=clips[i], score=rank, play_count=1, seconds_played=1.0
+        )
 
 
 def _pair_answer(experiment, clips, rng) -> int:

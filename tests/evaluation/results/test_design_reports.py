@@ -1,5 +1,5 @@
 """The report page, its HTML file, the exports and the commands for the designs beyond MUSHRA
-(pairwise preference, speech appropriateness, single stimulus): each works, shows its design's
+(pairwise preference, speech appropriateness, single stimulus, ranking): each works, shows its design's
 figures, refuses an outsider, and exports its design's columns. SIMULATED answers."""
 
 import csv
@@ -13,7 +13,7 @@ from django.core.management import CommandError, call_command
 from evaluation.analysis import exports
 from tests.evaluation.results.design_answers import answer, design_experiment
 
-DESIGNS = ["pairwise", "appropriateness", "acr"]
+DESIGNS = ["pairwise", "appropriateness", "acr", "ranking"]
 # What each design's report page shows (besides the population line).
 SHOWS = {
     "pairwise": ["Pairs of conditions", "ground_truth − rnn", "Bradley-Terry strengths",
@@ -25,6 +25,9 @@ SHOWS = {
             "Mean opinion score per condition: computed over 8 participants, 192 ratings",
             "No score rule: the study&#x27;s rule and BS.1534-3",
             "attention checks do apply to this design"],
+    "ranking": ["Mean rank per condition", "Friedman test and Kendall's W", "Kendall's W = ",
+                "Plackett-Luce strengths", "ground_truth − rnn", "Design:</strong> ranking",
+                "Mean rank per condition, 95 % CI (1 = best)"],
 }  # fmt: skip
 
 
@@ -108,9 +111,10 @@ def test_the_long_csv_and_json_have_the_designs_columns(client, staff, experimen
         "pairwise": exports.PAIR_COLUMNS,
         "appropriateness": exports.APPROPRIATENESS_COLUMNS,
         "acr": exports.LONG_COLUMNS,
+        "ranking": exports.RANKING_COLUMNS,
     }[design]
     assert header == expected
-    pages = 6 * 4 if design == "acr" else 6
+    pages = 6 * 4 if design in ("acr", "ranking") else 6  # a row per clip, or per pair page
     assert len(rows) == 8 * pages and {r["simulated"] for r in rows} == {"False"}
     if design == "acr":
         assert {r["letter"] for r in rows} == {"A"} and {r["excluded"] for r in rows} == {"False"}
@@ -121,8 +125,14 @@ def test_the_long_csv_and_json_have_the_designs_columns(client, staff, experimen
             assert matched == row["condition"] and not matched.endswith("_mismatched")
             sign = 1 if row["matched_side"] == "left" else -1
             assert int(row["score"]) == sign * int(row["answer"])
+    if design == "ranking":  # each page's four clips ranked 1..4, each rank once
+        pages_of = {}
+        for r in rows:
+            pages_of.setdefault((r["participant"], r["position"]), []).append(int(r["rank"]))
+        assert len(pages_of) == 8 * 6
+        assert all(sorted(ranks) == [1, 2, 3, 4] for ranks in pages_of.values())
     data = json.loads(client.get(page(experiment, "ratings.json")).content)
-    records = data["ratings" if design == "acr" else "answers"]
+    records = data[{"acr": "ratings", "ranking": "rankings"}.get(design, "answers")]
     assert len(records) == len(rows) and list(records[0]) == expected
     assert data["experiment"]["design"] == design
 
@@ -173,12 +183,13 @@ def test_the_report_command_prints_each_designs_report(experiment, design):
     call_command("report", experiment.slug, "--json", stdout=out)
     data = json.loads(out.getvalue())
     assert data["design"] == design and data["n_participants"] == 8
-    key = {"pairwise": "strengths", "appropriateness": "by_condition", "acr": "before"}[design]
+    key = {"pairwise": "strengths", "appropriateness": "by_condition", "acr": "before",
+           "ranking": "mean_ranks"}[design]  # fmt: skip
     assert data[key]
     out = io.StringIO()
     call_command("report", experiment.slug, stdout=out)
     first = {"pairwise": "Design: pairwise preference", "appropriateness": "Design: speech appropriateness",
-             "acr": "Design: single stimulus"}[design]  # fmt: skip
+             "acr": "Design: single stimulus", "ranking": "Design: ranking"}[design]  # fmt: skip
     assert first in out.getvalue()
 
 

@@ -76,7 +76,23 @@ def test_a_design_missing_its_clips_is_a_clear_error_and_adds_no_one(clips):
     assert Participant.objects.count() == 0
 
 
-@pytest.mark.parametrize("design, score", [("pairwise", 100), ("acr", 25)])
+def test_simulated_rankings_recover_the_strengths_order(clips):
+    experiment = build_experiment(clips, phrase_count=4, design="ranking")
+    assert "Plackett-Luce strengths" in simulate(experiment, n=20)
+    people = Participant.objects.all()
+    assert people.count() == 20 and all(p.simulated and p.is_complete for p in people)
+    assert Rating.objects.count() == 20 * 4 * 4 and PairAnswer.objects.count() == 0
+    assert every_page_counts(people.first())
+    for response in people.first().responses.all():
+        assert sorted(response.ratings.values_list("score", flat=True)) == [1, 2, 3, 4]
+    results = downloads.report(experiment, figures=False, population=EVERYONE)
+    ranks = {c.condition: c.mean_rank for c in results.mean_ranks}
+    assert ranks["ground_truth"] < ranks["rnn"] < ranks["encoder_decoder"]
+    assert results.strengths["ground_truth"] > results.strengths["encoder_decoder"]
+    assert results.friedman.p < 0.001 and results.n_simulated == 20
+
+
+@pytest.mark.parametrize("design, score", [("pairwise", 100), ("acr", 25), ("ranking", 100)])
 def test_simulated_participants_do_as_a_check_says(clips, design, score):
     from evaluation.models import AttentionAnswer
     from tests.evaluation.factories import add_attention_check
