@@ -7,7 +7,6 @@ the database)."""
 import json
 
 import numpy as np
-
 import pytest
 
 from evaluation.analysis.population import Population
