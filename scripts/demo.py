@@ -11,7 +11,8 @@
    --batch``, one per core), as a researcher's clips are; the same phrases and conditions as a
    speech appropriateness experiment (``head-motion-2017-appropriateness``), whose mismatched
    clips the tasks make too (``evaluation.clips.mismatches``), and as pairwise preference and
-   single-stimulus experiments (``head-motion-2017-pairwise``, ``-acr``: the same clips); with DEMO_SIMULATED=N, N SIMULATED
+   single-stimulus and ranking experiments (``head-motion-2017-pairwise``, ``-acr``,
+   ``-ranking``: the same clips); with DEMO_SIMULATED=N, N SIMULATED
    participants in each (``manage.py simulate_participants``) so that the reports have data;
 5. the background workers (django-tasks' db_worker, one per core) and the web server (gunicorn).
 

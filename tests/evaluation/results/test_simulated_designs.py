@@ -104,3 +104,20 @@ def test_simulated_participants_do_as_a_check_says(clips, design, score):
     assert all(every_page_counts(p) for p in Participant.objects.all())
     results = downloads.report(experiment, figures=False, population=EVERYONE)
     assert any("0 failed (none)" in notice for notice in results.notices)
+
+
+def test_the_demos_copy_of_a_study_as_a_ranking_experiment_is_ready_and_simulated(clips):
+    """As ``make demo`` serves each design (scripts/demo.py: ``ensure_design``, then
+    ``DEMO_SIMULATED``): the study's clips copied into a ranking experiment, which readiness
+    passes and simulated participants fill."""
+    from evaluation.clips import readiness, study
+
+    source = build_experiment(clips, phrase_count=2, design="mushra")
+    copy = study.copy_experiment(source, slug="head-motion-test-ranking", design="ranking")
+    assert copy.design == "ranking" and readiness.check(copy) == []
+    copy.status = copy.Status.OPEN
+    copy.save()
+    simulate(copy, n=3)
+    assert Rating.objects.filter(stimulus__phrase__experiment=copy).count() == 3 * 2 * 4
+    results = downloads.report(copy, figures=False, population=EVERYONE)
+    assert results.n_participants == 3 and results.friedman is not None

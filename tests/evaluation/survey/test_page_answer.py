@@ -116,7 +116,7 @@ def test_an_answer_sent_twice_in_one_report_is_400(client, shown):
     assert page_view(shown).answer is None
 
 
-@pytest.mark.parametrize("design", ["mushra", "acr"])
+@pytest.mark.parametrize("design", ["mushra", "acr", "ranking"])
 def test_a_page_that_asks_no_pair_question_takes_no_answer(client, db, clips, design):
     person = enrolled(build_experiment(clips, phrase_count=1, design=design))
     client.get(person.get_absolute_url())

@@ -160,3 +160,14 @@ def test_the_instructions_say_what_a_ranking_page_asks(client, ranking):
     person = actions.enrol(ranking, {}, "pytest")
     content = " ".join(client.get(person.get_absolute_url()).content.decode().split())
     assert "give each clip a different rank, 1 for the most natural head motion" in content
+
+
+def test_a_ranking_experiment_of_one_condition_is_not_ready():
+    from evaluation.clips.readiness import ExperimentFacts, problems
+
+    one = ExperimentFacts(scale="study", conditions=[("rnn", "system")], design="ranking")
+    assert "a ranking page orders two or more: add another." in " ".join(problems(one))
+    two = ExperimentFacts(
+        scale="study", conditions=[("rnn", "system"), ("gt", "reference")], design="ranking"
+    )
+    assert not any("ranking page" in p for p in problems(two))
