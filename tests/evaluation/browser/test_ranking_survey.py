@@ -2,9 +2,14 @@
 alone (Tab, Space, the arrow keys; each clip's ranks a named radio group), with axe-core's check
 of its pages; ranks given twice are refused with the page kept as chosen; a reload keeps them."""
 
+import io
+
 import pytest
 from playwright.sync_api import expect
 
+from django.core.management import call_command
+
+from evaluation.analysis.population import Population
 from evaluation.models import Participant, Rating, Response
 from tests.evaluation.browser.conftest import FIRST_PK
 from tests.evaluation.browser.survey_steps import (
@@ -106,6 +111,19 @@ def test_a_participant_ranks_every_page_with_the_keyboard_alone(page, live_serve
     expect(page.locator("#completion-code")).to_have_text(person.completion_code)
     assert person.is_complete and Response.objects.count() == 2
     assert all(r.play_count == 1 for r in Rating.objects.all())
+    # A simulated participant is stored by the same functions: the same rows, apart from values.
+    call_command("simulate_participants", ranking.slug, "--n", "1", stdout=io.StringIO())
+    rows = ranking.design_kind.rows(ranking, Population(simulated=True))
+    by_person = {}
+    for row in rows:
+        by_person.setdefault(row["simulated"], []).append(row)
+    people, simulated = by_person[False], by_person[True]
+    assert [sorted(r) for r in people] == [sorted(r) for r in simulated]
+    assert [r["position"] for r in people] == [r["position"] for r in simulated]
+    for who in Participant.objects.all():
+        assert who.page_views.count() == 2
+        assert sum(v.clip_events.count() for v in who.page_views.all()) == 2 * 4 * 2
+        assert sum(v.slider_values.count() for v in who.page_views.all()) == 2 * 4
 
 
 def test_a_rank_given_twice_is_refused_the_page_kept_and_a_reload_keeps_the_ranks(
