@@ -76,6 +76,7 @@ def test_it_rejects_scores_outside_0_100(tmp_path, score):
         ("appropriateness", 100, "Choose this clip: much better"),
         ("acr", 25, "Answer: Poor"),
         ("acr", 100, "Answer: Excellent"),
+        ("ranking", 100, "Rank this clip first"),
     ],
 )
 def test_a_check_says_what_its_designs_page_asks(design, score, words):
