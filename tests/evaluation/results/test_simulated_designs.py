@@ -76,7 +76,23 @@ def test_a_design_missing_its_clips_is_a_clear_error_and_adds_no_one(clips):
     assert Participant.objects.count() == 0
 
 
-@pytest.mark.parametrize("design, score", [("pairwise", 100), ("acr", 25)])
+def test_simulated_rankings_recover_the_strengths_order(clips):
+    experiment = build_experiment(clips, phrase_count=4, design="ranking")
+    assert "Plackett-Luce strengths" in simulate(experiment, n=20)
+    people = Participant.objects.all()
+    assert people.count() == 20 and all(p.simulated and p.is_complete for p in people)
+    assert Rating.objects.count() == 20 * 4 * 4 and PairAnswer.objects.count() == 0
+    assert every_page_counts(people.first())
+    for response in people.first().responses.all():
+        assert sorted(response.ratings.values_list("score", flat=True)) == [1, 2, 3, 4]
+    results = downloads.report(experiment, figures=False, population=EVERYONE)
+    ranks = {c.condition: c.mean_rank for c in results.mean_ranks}
+    assert ranks["ground_truth"] < ranks["rnn"] < ranks["encoder_decoder"]
+    assert results.strengths["ground_truth"] > results.strengths["encoder_decoder"]
+    assert results.friedman.p < 0.001 and results.n_simulated == 20
+
+
+@pytest.mark.parametrize("design, score", [("pairwise", 100), ("acr", 25), ("ranking", 100)])
 def test_simulated_participants_do_as_a_check_says(clips, design, score):
     from evaluation.models import AttentionAnswer
     from tests.evaluation.factories import add_attention_check
@@ -88,3 +104,20 @@ def test_simulated_participants_do_as_a_check_says(clips, design, score):
     assert all(every_page_counts(p) for p in Participant.objects.all())
     results = downloads.report(experiment, figures=False, population=EVERYONE)
     assert any("0 failed (none)" in notice for notice in results.notices)
+
+
+def test_the_demos_copy_of_a_study_as_a_ranking_experiment_is_ready_and_simulated(clips):
+    """As ``make demo`` serves each design (scripts/demo.py: ``ensure_design``, then
+    ``DEMO_SIMULATED``): the study's clips copied into a ranking experiment, which readiness
+    passes and simulated participants fill."""
+    from evaluation.clips import readiness, study
+
+    source = build_experiment(clips, phrase_count=2, design="mushra")
+    copy = study.copy_experiment(source, slug="head-motion-test-ranking", design="ranking")
+    assert copy.design == "ranking" and readiness.check(copy) == []
+    copy.status = copy.Status.OPEN
+    copy.save()
+    simulate(copy, n=3)
+    assert Rating.objects.filter(stimulus__phrase__experiment=copy).count() == 3 * 2 * 4
+    results = downloads.report(copy, figures=False, population=EVERYONE)
+    assert results.n_participants == 3 and results.friedman is not None
