@@ -69,6 +69,12 @@ class Design:
     clip_template = "evaluation/designs/_slider.html"  # a clip's own answer
     answer_template = ""  # the page's one answer ("" for none)
     hint_template = "evaluation/designs/_hint_ratings.html"  # what Submit waits for
+    # The page script's words for a clip's answer (phrase.js, from the form's data-* attributes):
+    # its past participle, what Submit waits for once every clip has played, and the word before
+    # a clip's value.
+    answered_word = "rated"
+    answer_prompt = "Rate each one to enable Submit."
+    value_word = "Rating"
     # Whether its conditions get mismatched twins (the admin's actions, manage.py add_mismatches).
     makes_mismatches = False
     # The admin's experiment fields this design does not read, hidden on its change page.

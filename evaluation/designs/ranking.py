@@ -38,6 +38,9 @@ class Ranking(Design):
     report_template = "evaluation/designs/_report_ranking.html"
     clip_template = "evaluation/designs/_rank.html"
     hint_template = "evaluation/designs/_hint_ranking.html"
+    answered_word = "ranked"
+    answer_prompt = "Give each one a different rank to enable Submit."
+    value_word = "Rank"
 
     def instruction(self, instructed_score: int) -> str:
         return "Rank this clip first"

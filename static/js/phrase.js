@@ -18,6 +18,12 @@
 (function () {
   const form = document.getElementById("rating-form");
   if (!form) return;
+  // The design's words for a clip's answer ("rated", "Rating"; a ranking page's "ranked", "Rank").
+  const words = {
+    answered: form.dataset.answeredWord || "rated",
+    prompt: form.dataset.answerPrompt || "Rate each one to enable Submit.",
+    value: form.dataset.valueWord || "Rating",
+  };
   const csrfToken = form.elements.csrfmiddlewaretoken.value;
   const announcer = document.getElementById("announcer");
   const submit = document.getElementById("submit");
@@ -144,11 +150,11 @@
           ? "Both clips have been played. Answer the question to enable Submit."
           : "Both clips have been played and you have answered. Press Submit to go on.";
     } else if (!played) {
-      submitHint.textContent = "Submit becomes available once every clip has been played to its end and rated.";
+      submitHint.textContent = "Submit becomes available once every clip has been played to its end and " + words.answered + ".";
     } else if (!rated) {
-      submitHint.textContent = "Every clip has been played. Rate each one to enable Submit.";
+      submitHint.textContent = "Every clip has been played. " + words.prompt;
     } else {
-      submitHint.textContent = "Every clip has been played and rated. Press Submit to go on.";
+      submitHint.textContent = "Every clip has been played and " + words.answered + ". Press Submit to go on.";
     }
   }
 
@@ -221,7 +227,7 @@
 
     function rated() {
       clip.classList.remove("unrated");
-      output.textContent = "Rating: " + ratingLabel();
+      output.textContent = words.value + ": " + ratingLabel();
       slider.setAttribute("aria-valuetext", ratingLabel());
       if (keepButton && keepButton === document.activeElement) slider.focus();
       if (keepButton) keepButton.hidden = true;
@@ -296,7 +302,7 @@
       });
       fromStart = true;
       playedToEnd();
-      const enabled = answer ? "" : range ? "; its slider is enabled" : "; its rating is enabled";
+      const enabled = answer ? "" : range ? "; its slider is enabled" : "; its " + words.value.toLowerCase() + " is enabled";
       show("Clip " + letter + " has been played to its end" + enabled + ".", true);
     });
     video.addEventListener("error", failed);

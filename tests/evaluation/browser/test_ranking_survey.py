@@ -97,9 +97,13 @@ def test_a_participant_ranks_every_page_with_the_keyboard_alone(page, live_serve
         for letter in LETTERS:
             play_with_keyboard(page, letter)
         expect(submit).to_be_disabled()  # played, not ranked
+        expect(page.locator("#submit-hint")).to_have_text(
+            "Every clip has been played. Give each one a different rank to enable Submit."
+        )
         for letter, rank in zip(LETTERS, ranks, strict=True):
             rank_with_keyboard(page, letter, rank)
         expect(submit).to_be_enabled()
+        expect(page.locator("#submit-hint")).to_contain_text("played and ranked")
         if position == 1:
             found["page, ranked"] = violations(page)
         tab_to(page, "#submit")
