@@ -1,16 +1,16 @@
-"""Experiments of the designs beyond MUSHRA with answers stored straight in the database: the
-participants enrol as the survey enrols them (each page's clips drawn), then each page's
-Response with its PairAnswer (two clips) or its Rating (one clip, ACR). SIMULATED answers with
-known preferences, for the results tests; the survey's own pages are tested elsewhere."""
+"""Experiments of the designs beyond MUSHRA with SIMULATED answers of known preferences, for
+the results tests: the participants enrol as the survey enrols them (each page's clips drawn),
+and each page's answer is stored as the survey stores it (:func:`evaluation.actions.store_answer`:
+its Response with its PairAnswer, two clips, or its Rating, one clip, ACR). The survey's own
+pages are tested elsewhere."""
 
 import math
 
 import numpy as np
 
-from django.utils import timezone
-
 from evaluation import actions
-from evaluation.models import PairAnswer, Rating, Response, Stimulus
+from evaluation.designs import DESIGNS
+from evaluation.models import viewing
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
 # Bradley-Terry strengths of the study's conditions, and each one's chance of the matched clip
@@ -24,44 +24,60 @@ def design_experiment(clips, design: str, phrase_count: int = 6, **fields):
     """The study's four conditions over ``phrase_count`` phrases with ``design``; speech
     appropriateness also gets each condition's mismatched twin with a clip per phrase."""
     experiment = build_experiment(clips, phrase_count=phrase_count, design=design, **fields)
-    if design == "appropriateness":
+    if DESIGNS[design].makes_mismatches:
         add_mismatched_twins(experiment, clips)
     return experiment
 
 
 def answer(experiment, n: int, seed: int = 0, simulated: bool = False, pages=None) -> list:
     """``n`` participants who answer every page (or the first ``pages``, and are then still
-    taking the survey) with the known preferences above, drawn with a seeded generator."""
+    taking the survey) with the known preferences above, drawn with a seeded generator, each
+    page stored by the survey's own :func:`actions.store_answer` with a record of every clip
+    played once, whole."""
     rng = np.random.default_rng(seed)
     people = []
     for i in range(n):
         ids = {"prolific_pid": f"PID{seed}-{i}", "study_id": "STUDY", "session_id": f"S{i}"}
         # Seeded, so that the pages drawn (and so the fits) are the same in every run.
-        person = actions.enrol(experiment, ids, "pytest", seed=int(rng.integers(2**62)))
-        person.simulated = simulated
-        for position, clip_ids in enumerate(person.page_clips[:pages], start=1):
-            clips = [Stimulus.objects.select_related("condition").get(pk=pk) for pk in clip_ids]
-            response = Response.objects.create(
-                participant=person, phrase=clips[0].phrase, position=position,
-                time_on_page_s=float(rng.uniform(5, 20)),
-            )  # fmt: skip
+        person = actions.enrol(
+            experiment, ids, "pytest", seed=int(rng.integers(2**62)), simulated=simulated
+        )
+        for position in range(1, len(person.page_clips[:pages]) + 1):
+            clips = person.clips_at(position)
+            page = _played_once(clips, seconds_shown=float(rng.uniform(5, 20)))
             if len(clips) == 1:
-                score = int(np.clip(round(MOS[clips[0].condition.name] + rng.normal(0, 0.8)), 1, 5))
-                Rating.objects.create(
-                    response=response, stimulus=clips[0], score=score, play_count=1,
-                    seconds_played=1.0,
-                )  # fmt: skip
-                continue
-            PairAnswer.objects.create(
-                response=response, left=clips[0], right=clips[1],
-                answer=_pair_answer(experiment, clips, rng), left_play_count=1,
-                left_seconds_played=1.0, right_play_count=2, right_seconds_played=2.0,
-            )  # fmt: skip
-        person.pages_done = len(person.page_clips[:pages])
-        person.completed_at = timezone.now() if pages is None else None
-        person.save()
+                ((letter, clip),) = clips
+                score = int(np.clip(round(MOS[clip.condition.name] + rng.normal(0, 0.8)), 1, 5))
+                given = {letter: score}
+            else:
+                given = _pair_answer(experiment, [clip for _, clip in clips], rng)
+            actions.store_answer(person, position, clips, page, given)
+        person.refresh_from_db()
         people.append(person)
     return people
+
+
+def _played_once(clips, seconds_shown: float) -> viewing.Page:
+    """What the server records of a page whose ``clips`` were each played once, whole."""
+    return viewing.Page(
+        tuple(
+            viewing.Clip(
+                letter,
+                clip.duration_s,
+                starts={1: viewing.Event(seq=2 * k + 1, arrived_s=0.0, client_s=0.0)},
+                ends={
+                    1: viewing.Event(
+                        seq=2 * k + 2,
+                        arrived_s=clip.duration_s,
+                        client_s=clip.duration_s,
+                        covered_s=clip.duration_s,
+                    )
+                },
+            )
+            for k, (letter, clip) in enumerate(clips)
+        ),
+        seconds_shown,
+    )
 
 
 def _pair_answer(experiment, clips, rng) -> int:
@@ -69,7 +85,7 @@ def _pair_answer(experiment, clips, rng) -> int:
     strength = int(rng.integers(1, 3))
     if rng.random() < 0.15:
         return 0
-    if experiment.design == "appropriateness":
+    if experiment.design_kind.makes_mismatches:
         matched_left = left.matched_id is None
         condition = left if matched_left else right
         prefer_matched = rng.random() < MATCHED[condition.name]
