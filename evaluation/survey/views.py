@@ -26,7 +26,7 @@ from evaluation import actions
 from evaluation.lib import errors
 from evaluation.lib.ranges import StorageUnavailable, UnsatisfiableRange, open_stored, parse_range
 from evaluation.models import AttentionCheck, AttentionClip, PageView, Participant, viewing
-from evaluation.models.participation import PageUnavailable
+from evaluation.models.participants import PageUnavailable
 from evaluation.survey.access import (
     browser_key,
     clip_on_show,

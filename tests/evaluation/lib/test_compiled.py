@@ -15,7 +15,7 @@ from django.test.utils import CaptureQueriesContext
 import evaluation
 from evaluation.lib.compiled import CompiledQuery
 from evaluation.models import PageView, Participant, Stimulus
-from evaluation.models.participation import _PAGE_STIMULI
+from evaluation.models.participants import _PAGE_STIMULI
 from evaluation.survey import access
 from tests.evaluation.factories import post_report
 
@@ -126,7 +126,7 @@ CASES = {
         (Stimulus.objects.filter(phrase__experiment=shown.experiment).first().token,),
         ("no-such-token",),
     ],
-    "evaluation.models.participation._PAGE_STIMULI": lambda shown: [
+    "evaluation.models.participants._PAGE_STIMULI": lambda shown: [
         (shown.phrase_order[0],),  # the page's four stimuli
         (987_654_320,),
     ],
