@@ -1,4 +1,4 @@
-"""What a Holm adjustment costs: statsmodels' ``multipletests`` against ``statistics.holm``.
+"""What a Holm adjustment costs: statsmodels' ``multipletests`` against ``evaluation.analysis.pairs.holm``.
 
     python -m bench.bench_holm [--calls 200] [--repeats 5] [--pvalues 6]
 
@@ -26,14 +26,14 @@ def main(argv=None) -> int:
 
     from statsmodels.stats.multitest import multipletests
 
-    from evaluation.analysis.statistics import holm
+    from evaluation.analysis.pairs import holm
 
     held = [[i] for i in range(args.objects)]  # what gc.collect() walks every call
     pvalues = list(np.random.default_rng(0).uniform(0, 0.2, args.pvalues))
     assert np.allclose(holm(pvalues), multipletests(pvalues, method="holm")[1], rtol=0, atol=1e-15)
     ways = {
         "statsmodels multipletests (baseline)": lambda: multipletests(pvalues, method="holm"),
-        "statistics.holm (NumPy)": lambda: holm(pvalues),
+        "pairs.holm (NumPy)": lambda: holm(pvalues),
     }
     medians = {}
     for name, call in ways.items():

@@ -17,7 +17,7 @@ the matched clip among the answers with a preference, with a cluster-robust inte
 (answers for the matched clip minus those for the mismatched, participants at 0 dropped), Holm
 over the conditions. **Between conditions** (:func:`compare_conditions`): each participant's MAS per
 condition, compared pair by pair with a paired t-test over the participants who answered both
-(Holm over the pairs), as :mod:`evaluation.analysis.statistics` compares MUSHRA's conditions.
+(Holm over the pairs), as :mod:`evaluation.analysis.pairs` compares MUSHRA's conditions.
 
 **The draw of mismatches** (:func:`mismatch_sources`): which other phrase's motion (or speech)
 each phrase is shown with: the next phrase in the order of lengths that is at least as long (at
@@ -34,13 +34,10 @@ from itertools import combinations
 
 import numpy as np
 
+from evaluation.analysis.clustered import clustered_share_ci, participant_sign_test
+from evaluation.analysis.pairs import holm
 from evaluation.analysis.pairwise import balanced_counts
-from evaluation.analysis.statistics import (
-    clustered_share_ci,
-    holm,
-    mean_ci,
-    participant_sign_test,
-)
+from evaluation.analysis.ratings import mean_ci
 
 SCORES = {
     2: "matched much better",

@@ -14,7 +14,7 @@ share preferring ``a`` among the answers with a preference, with a cluster-robus
 (participants the clusters: a participant answers a pair several times, and those answers are
 not independent); and a two-sided sign test over participants of each one's net preference
 (answers preferring ``a`` minus those preferring ``b``; participants at 0 dropped), Holm-adjusted
-over the pairs (:func:`evaluation.analysis.statistics.holm`).
+over the pairs (:func:`evaluation.analysis.pairs.holm`).
 
 **Bradley-Terry** (:func:`bradley_terry`): each condition's strength ``s`` such that ``a`` is
 preferred to ``b`` with probability ``1 / (1 + exp(s_b - s_a))``, fitted by maximum likelihood
@@ -37,7 +37,8 @@ from itertools import combinations
 
 import numpy as np
 
-from evaluation.analysis.statistics import clustered_share_ci, holm, participant_sign_test
+from evaluation.analysis.clustered import clustered_share_ci, participant_sign_test
+from evaluation.analysis.pairs import holm
 
 ANSWERS = {
     2: "left much better",

@@ -1,7 +1,7 @@
 """Figures of a survey's results as SVG text: Matplotlib on the Agg canvas, no pyplot, no Django.
 
 Each function takes a ``caption`` saying what the figure is computed over (participants, ratings,
-after which exclusions; :func:`evaluation.analysis.statistics.sample_caption` writes one) and prints it
+after which exclusions; :func:`evaluation.analysis.ratings.sample_caption` writes one) and prints it
 under the figure, so that a figure never travels without it. Text stays text in the SVG
 (``svg.fonttype = "none"``) and the file carries no date, so the same data give the same bytes.
 
@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from evaluation.analysis.statistics import Ratings, mean_ci, participant_means
+from evaluation.analysis.ratings import Ratings, mean_ci, participant_means
 
 SVG_STYLE = {"svg.fonttype": "none", "svg.hashsalt": "evaluation.analysis.plots"}
 MEAN_MARKER = {"marker": "s", "markerfacecolor": "tab:red", "markeredgecolor": "tab:red"}

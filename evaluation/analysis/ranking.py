@@ -14,7 +14,7 @@ Several pages of one participant are not independent, so every test counts parti
 
 - **Mean rank** (:func:`mean_ranks`): each participant's mean rank of a condition over their
   pages (exact, a :class:`~fractions.Fraction`), then the mean of those over participants with a
-  t-based 95 % interval over participants (:func:`evaluation.analysis.statistics.mean_ci`).
+  t-based 95 % interval over participants (:func:`evaluation.analysis.ratings.mean_ci`).
 - **Friedman test and Kendall's W** (:func:`friedman`): the blocks are the participants, each
   block's values that participant's mean ranks of the conditions, ranked within the block
   (tied mean ranks get their average rank). ``chi2 = (12 / (n k (k+1)) sum_j R_j^2 - 3 n (k+1))
@@ -49,6 +49,8 @@ from itertools import combinations
 import numpy as np
 from scipy import stats
 
+from evaluation.analysis.clustered import participant_sign_test
+from evaluation.analysis.pairs import holm
 from evaluation.analysis.pairwise import (
     CONFIDENCE,
     Interval,
@@ -57,7 +59,7 @@ from evaluation.analysis.pairwise import (
     percentile_intervals,
     strongly_connected,
 )
-from evaluation.analysis.statistics import holm, mean_ci, participant_sign_test
+from evaluation.analysis.ratings import mean_ci
 
 BOOTSTRAP_RESAMPLES = 10_000
 

@@ -4,7 +4,7 @@ The input is a list of rating rows, plain dicts as :meth:`evaluation.models.Expe
 reads them (one per rating: ``participant``, ``phrase``, ``condition``, ``role``, ``score``,
 ``position``, ``time_on_page_s``, ``simulated``, ...). :func:`build_report` screens the
 participants with the experiment's :class:`ScreeningSettings`, computes
-:func:`evaluation.analysis.statistics.report` before and after the exclusions, and draws the three figures
+:func:`evaluation.analysis.summary.report` before and after the exclusions, and draws the three figures
 over the ratings kept. Every part says what it was computed over; with fewer than two
 participants the statistics are left out and :attr:`ResultsReport.notices` says what is missing.
 """
@@ -17,7 +17,8 @@ import numpy as np
 
 from evaluation.analysis import plots, screening
 from evaluation.analysis.population import Population
-from evaluation.analysis.statistics import Ratings, Report, report, sample_caption
+from evaluation.analysis.ratings import Ratings, sample_caption
+from evaluation.analysis.summary import Report, report
 
 MIN_PARTICIPANTS = 2
 

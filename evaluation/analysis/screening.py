@@ -39,7 +39,8 @@ from collections.abc import Hashable, Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 
-from evaluation.analysis.statistics import Ratings, Report, report
+from evaluation.analysis.ratings import Ratings
+from evaluation.analysis.summary import Report, report
 
 STUDY_RULE = "study rule"
 BS1534_REFERENCE_RULE = "BS.1534-3 reference rule"

@@ -5,7 +5,7 @@ SIMULATED DATA: drawn with a seeded NumPy generator, never human ratings.
 
 import numpy as np
 
-from evaluation.analysis.statistics import Ratings
+from evaluation.analysis.ratings import Ratings
 
 # The study's four conditions with Table 5.2's means as the true condition effects.
 STUDY_EFFECTS = {"ground_truth": 69.0, "rnn": 60.0, "random_rnn": 55.0, "encoder_decoder": 24.0}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from evaluation.analysis import plots
-from evaluation.analysis.statistics import sample_caption
+from evaluation.analysis.ratings import sample_caption
 from tests.evaluation.simulated_ratings import simulate
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -72,7 +72,7 @@ def test_the_box_plot_refuses_an_unknown_sample(ratings):
 
 
 def test_the_phrase_plot_keeps_the_phrases_in_key_order_not_the_order_first_seen():
-    from evaluation.analysis.statistics import Ratings
+    from evaluation.analysis.ratings import Ratings
 
     seen = ["phrase-10", "phrase-2", "phrase-1"]  # as the first participant's random order
     records = [

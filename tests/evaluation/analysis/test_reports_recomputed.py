@@ -3,9 +3,9 @@
 SIMULATED participants (30 a design, evaluation.analysis.simulation), never people. Each report
 is built as the report page builds it and read back as its JSON-ready dict (``to_dict``); every
 number in it is then recomputed here with SciPy, statsmodels and NumPy, written out separately:
-nothing here calls evaluation.analysis.statistics or the design modules' statistics. The
-Wilcoxon test runs on integer differences (score sums times a common denominator), so its ties
-are the real ones; the simulated scores have many.
+nothing here calls the ratings statistics (evaluation.analysis.pairs and its siblings) or the
+design modules' statistics. The Wilcoxon test runs on integer differences (score sums times a
+common denominator), so its ties are the real ones; the simulated scores have many.
 """
 
 import math

@@ -5,6 +5,7 @@ from fractions import Fraction
 
 import pytest
 
+from evaluation.analysis.ratings import Ratings
 from evaluation.analysis.screening import (
     BS1534_ANCHOR_RULE,
     BS1534_REFERENCE_RULE,
@@ -16,7 +17,7 @@ from evaluation.analysis.screening import (
     post_screen,
     study_rule,
 )
-from evaluation.analysis.statistics import Ratings, report
+from evaluation.analysis.summary import report
 from tests.evaluation.simulated_ratings import simulate
 
 ROLES = {"ref": "reference", "sys": "system", "anc": "anchor"}

@@ -1,4 +1,5 @@
-"""evaluation.analysis.statistics on simulated ratings (SIMULATED DATA, never human ratings), no database.
+"""The ratings statistics (evaluation.analysis.ratings, conditions, pairs, condition_model,
+clustered, summary) on simulated ratings (SIMULATED DATA, never human ratings), no database.
 
 Every figure is recomputed here straight from SciPy / statsmodels on the raw arrays and compared
 to 1e-9, except where a figure comes out of an optimiser (the mixed model's variances).
@@ -18,22 +19,22 @@ from scipy import optimize, stats
 from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.power import TTestPower
 
-from evaluation.analysis.statistics import (
+from evaluation.analysis.condition_model import (
+    condition_model,
+    design_gaps,
+    mixed_model,
+    repeated_measures_anova,
+)
+from evaluation.analysis.conditions import describe_conditions
+from evaluation.analysis.pairs import (
     FOLLOW_UP_LIMIT,
-    Ratings,
     cohens_dz_ci,
     compare_pairs,
-    condition_model,
-    describe_conditions,
-    design_gaps,
     follow_up_sample_size,
-    mixed_model,
     paired_power,
-    participant_means,
-    repeated_measures_anova,
-    report,
-    sample_caption,
 )
+from evaluation.analysis.ratings import Ratings, participant_means, sample_caption
+from evaluation.analysis.summary import report
 from tests.evaluation.simulated_ratings import STUDY_EFFECTS, simulate
 
 ROOT = Path(__file__).parents[3]
@@ -549,7 +550,9 @@ def test_the_caption_says_what_a_figure_is_computed_over(complete):
 
 def test_statistics_screening_and_plots_never_import_django():
     code = (
-        "import sys; import evaluation.analysis.statistics, evaluation.analysis.screening, evaluation.analysis.plots, "
+        "import sys; import evaluation.analysis.ratings, evaluation.analysis.conditions, "
+        "evaluation.analysis.pairs, evaluation.analysis.condition_model, evaluation.analysis.clustered, "
+        "evaluation.analysis.summary, evaluation.analysis.screening, evaluation.analysis.plots, "
         "evaluation.analysis.report, evaluation.analysis.exports, evaluation.analysis.simulation; "
         "sys.exit('django' in sys.modules)"
     )
@@ -561,7 +564,8 @@ def test_welch_with_one_group_all_alike_is_exact_and_silent():
 
     from scipy import stats as scipy_stats
 
-    from evaluation.analysis.statistics import Ratings, compare_pairs
+    from evaluation.analysis.pairs import compare_pairs
+    from evaluation.analysis.ratings import Ratings
 
     records = [
         {"participant": p, "phrase": "x", "condition": c, "score": score}
@@ -598,7 +602,7 @@ def no_gc_collect():
     )
 )
 def test_holm_is_statsmodels_holm_over_the_finite_pvalues(no_gc_collect, pvalues):
-    from evaluation.analysis.statistics import holm
+    from evaluation.analysis.pairs import holm
 
     adjusted = holm(pvalues)
     finite = [p for p in pvalues if not math.isnan(p)]
