@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 from evaluation.analysis import appropriateness, plots
 from evaluation.analysis.pairwise_report import pair_report_head
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
+from evaluation.analysis.report_base import (
     Figure,
     head_lines,
     inline_svg,
@@ -62,7 +62,7 @@ def build_appropriateness_report(
 ) -> AppropriatenessReport:
     """The report over ``rows`` (see the module docstring) for the matched ``conditions``
     (names, in the experiment's order); ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`."""
+    :func:`evaluation.analysis.mushra_report.build_report`."""
     conditions = list(conditions)
     base, notices, enough = pair_report_head(rows, conditions, population, left_out)
     caption = base["caption"]

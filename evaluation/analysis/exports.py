@@ -1,7 +1,7 @@
 """Every rating or answer of an experiment as long CSV, JSON or webMUSHRA's CSV; no Django.
 
 The input is the rating rows of :meth:`evaluation.models.Experiment.rating_rows` and the
-exclusions the experiment's screening settings make (:func:`evaluation.analysis.report.exclusions`);
+exclusions the experiment's screening settings make (:func:`evaluation.analysis.mushra_report.exclusions`);
 for the designs that show two clips a page, the answer rows of
 :meth:`evaluation.models.Experiment.pair_rows`, one record per page with :data:`PAIR_COLUMNS`
 (speech appropriateness: :data:`APPROPRIATENESS_COLUMNS`). The ranking design's rows, one per
@@ -95,7 +95,7 @@ def long_records(
     ``excluded`` maps a participant to the rules that excluded them (``{"rule", "detail"}``
     dicts); ``excluded_by`` joins them as ``rule: detail; ...``. ``attention`` maps a participant
     to their attention checks in words (``passed: answered 22, instructed 20``, see
-    :func:`evaluation.analysis.report.attention_outcome`); empty for who met none.
+    :func:`evaluation.analysis.report_base.attention_outcome`); empty for who met none.
     """
     records = []
     for row in rows:

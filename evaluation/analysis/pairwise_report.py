@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 
 from evaluation.analysis import pairwise, plots
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
+from evaluation.analysis.report_base import (
     MIN_PARTICIPANTS,
     Figure,
     data_note,
@@ -142,7 +142,7 @@ def build_pairwise_report(
 ) -> PairwiseReport:
     """The report over ``rows`` (see the module docstring) for ``conditions`` (names, in the
     experiment's order); ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`."""
+    :func:`evaluation.analysis.mushra_report.build_report`."""
     conditions = list(conditions)
     base, notices, enough = pair_report_head(rows, conditions, population, left_out)
     caption = base["caption"]

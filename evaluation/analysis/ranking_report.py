@@ -29,7 +29,7 @@ from evaluation.analysis import plots, ranking
 from evaluation.analysis.pairwise import Interval, NoFit
 from evaluation.analysis.pairwise_report import report_note
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
+from evaluation.analysis.report_base import (
     MIN_PARTICIPANTS,
     Figure,
     head_lines,
@@ -106,7 +106,7 @@ def build_ranking_report(
 ) -> RankingReport:
     """The report over ``rows`` (see the module docstring) for ``conditions`` (names, in the
     experiment's order); ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`. Raises ValueError for rows that are not
+    :func:`evaluation.analysis.mushra_report.build_report`. Raises ValueError for rows that are not
     rankings (:func:`evaluation.analysis.ranking.pages_from_rows`)."""
     conditions = list(conditions)
     pages = ranking.pages_from_rows(rows, conditions)

@@ -1,6 +1,6 @@
 """Single stimulus (ACR / MOS): a page per clip, rated on five categories, 5 Excellent .. 1 Bad
 as ITU-T P.800 and P.910 name them, stored as the category; its report is the MUSHRA report's
-statistics over the categories read as numbers (evaluation.analysis.opinion_report)."""
+statistics over the categories read as numbers (evaluation.analysis.acr_report)."""
 
 from evaluation.designs.base import Design, Question, is_stimulus
 from evaluation.designs.mushra import rating_export
@@ -63,9 +63,9 @@ class Acr(Design):
         return {letter: simulation.category_for(score)}
 
     def report(self, experiment, rows, names, figures, population, who):
-        from evaluation.analysis.opinion_report import build_opinion_report
+        from evaluation.analysis.acr_report import build_acr_report
 
-        return build_opinion_report(rows, names, figures, population, who)
+        return build_acr_report(rows, names, figures, population, who)
 
     def export(self, experiment, fmt: str, population, meta) -> tuple[str, str]:
         return rating_export(self, experiment, fmt, population, meta)

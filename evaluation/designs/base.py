@@ -219,7 +219,7 @@ class Design:
 
     def screening_settings(self, experiment):
         """The screening rules that apply: none, unless the design uses the experiment's."""
-        from evaluation.analysis.report import ScreeningSettings
+        from evaluation.analysis.mushra_report import ScreeningSettings
 
         return ScreeningSettings()
 
@@ -234,9 +234,9 @@ class Design:
 
     def report_module(self):
         """The analysis module whose ``to_dict`` and ``format_text`` read this design's report."""
-        from evaluation.analysis import report
+        from evaluation.analysis import mushra_report
 
-        return report
+        return mushra_report
 
     def export(self, experiment, fmt: str, population, meta) -> tuple[str, str]:
         """``(text, content type)`` of the export ``fmt`` (one of :attr:`formats`)."""
@@ -358,7 +358,7 @@ class PairPages(Design):
 
 def _attention_summary(experiment, population) -> dict:
     """``{participant: their check answers in words}``, judged with the experiment's tolerance."""
-    from evaluation.analysis.report import attention_outcome
+    from evaluation.analysis.report_base import attention_outcome
 
     answers = experiment.attention_rows(population)
     return attention_outcome(answers, experiment.attention_tolerance).summary

@@ -61,7 +61,7 @@ class Mushra(Design):
         return True
 
     def report(self, experiment, rows, names, figures, population, who):
-        from evaluation.analysis import report as results
+        from evaluation.analysis import mushra_report as results
 
         return results.build_report(
             rows,
@@ -85,7 +85,7 @@ class Mushra(Design):
 def rating_export(design: Design, experiment, fmt: str, population, meta) -> tuple[str, str]:
     """The long CSV or JSON of a design that rates each clip, with the screening's exclusions."""
     from evaluation.analysis import exports
-    from evaluation.analysis import report as results
+    from evaluation.analysis import mushra_report as results
 
     rows = design.rows(experiment, population)
     ratings = results.ratings_from_rows(rows)

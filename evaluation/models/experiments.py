@@ -221,8 +221,8 @@ class Experiment(models.Model):
         return names
 
     def screening_settings(self):
-        """The screening rules set on this experiment, as evaluation.analysis.report reads them."""
-        from evaluation.analysis.report import (
+        """The screening rules set on this experiment, as evaluation.analysis.mushra_report reads them."""
+        from evaluation.analysis.mushra_report import (
             ScreeningSettings,  # SciPy and Matplotlib: only when used
         )
 
@@ -266,7 +266,7 @@ class Experiment(models.Model):
 
     def rating_rows(self, population: Population = EVERYONE) -> list[dict]:
         """Every rating of the participants ``population`` covers (all of them by default) as a
-        plain dict (the input of evaluation.analysis.report and evaluation.analysis.exports),
+        plain dict (the input of evaluation.analysis.mushra_report and evaluation.analysis.exports),
         ordered by participant, page position and condition.
 
         The letter is the one the participant saw, recomputed from their clip order as

@@ -1,7 +1,7 @@
 """An experiment's exports and report, read from the database: the glue between the ORM
 (:meth:`Experiment.rating_rows`, :meth:`Experiment.pair_rows`) and the plain modules
-evaluation.analysis.exports and the reports of each design (evaluation.analysis.report for
-MUSHRA, opinion_report for single-stimulus ratings, pairwise_report, appropriateness_report),
+evaluation.analysis.exports and the reports of each design (evaluation.analysis.mushra_report for
+MUSHRA, acr_report for single-stimulus ratings, pairwise_report, appropriateness_report),
 as the experiment's design (:mod:`evaluation.designs`) builds them. The views and the management commands both call these, with the
 same :class:`~evaluation.analysis.population.Population` (by default: people who completed the
 survey), so that the report and every export describe the same participants.
@@ -22,8 +22,8 @@ from evaluation.models import Experiment
 
 if TYPE_CHECKING:
     from evaluation.analysis.appropriateness_report import AppropriatenessReport
+    from evaluation.analysis.mushra_report import ResultsReport
     from evaluation.analysis.pairwise_report import PairwiseReport
-    from evaluation.analysis.report import ResultsReport
 
 # Every export format of some design (evaluation.designs: each design names its own).
 FORMATS = tuple(dict.fromkeys(fmt for design in DESIGNS.values() for fmt in design.formats))
@@ -132,7 +132,7 @@ def _attention(experiment: Experiment, population: Population, rows: list) -> tu
     attention check when the experiment excludes them, and what its checks found, in words.
     Each answer is on the checks' 0-100 scale (the design's ``check_score``), judged with the
     experiment's tolerance as MUSHRA's are."""
-    from evaluation.analysis.report import attention_outcome
+    from evaluation.analysis.report_base import attention_outcome
 
     answers = experiment.attention_rows(population)
     if not answers:

@@ -18,10 +18,10 @@ from scipy.sparse.csgraph import connected_components
 from statsmodels.discrete.discrete_model import Logit
 
 from evaluation.analysis import (
+    acr_report,
     appropriateness_report,
-    opinion_report,
+    mushra_report,
     pairwise_report,
-    report,
     simulation,
 )
 from tests.evaluation.analysis.formulas import clustered_share, holm, sign_test_p
@@ -235,9 +235,9 @@ def check_rating_report(data: dict, rows: list) -> list:
 
 def test_every_figure_of_the_mushra_report_is_recomputed():
     rows = rating_rows(category=False, seed=11)
-    results = report.build_report(rows, report.ScreeningSettings(), figures=False,
+    results = mushra_report.build_report(rows, mushra_report.ScreeningSettings(), figures=False,
                                   conditions=CONDITIONS)  # fmt: skip
-    data = report.to_dict(results)
+    data = mushra_report.to_dict(results)
     checked = check_rating_report(data, rows)
     assert len(checked) > 350  # 190 figures before and after screening (no one excluded)
     # The simulated scores tie: the rank test must have met ties and still agreed.
@@ -253,8 +253,8 @@ def test_every_figure_of_the_mushra_report_is_recomputed():
 
 def test_every_figure_of_the_acr_report_is_recomputed():
     rows = rating_rows(category=True, seed=12)
-    results = opinion_report.build_opinion_report(rows, CONDITIONS, figures=False)
-    data = report.to_dict(results)
+    results = acr_report.build_acr_report(rows, CONDITIONS, figures=False)
+    data = mushra_report.to_dict(results)
     checked = check_rating_report(data, rows)
     assert len(checked) > 250
     assert "attention checks do apply" in data["screening_notes"][0]

@@ -1,11 +1,11 @@
-"""evaluation.analysis.report: screening by an experiment's settings and the report over plain rows."""
+"""evaluation.analysis.mushra_report: screening by an experiment's settings and the report over plain rows."""
 
 import json
 
 import pytest
 
-from evaluation.analysis import report as results
-from evaluation.analysis.report import ScreeningSettings
+from evaluation.analysis import mushra_report as results
+from evaluation.analysis.mushra_report import ScreeningSettings
 
 
 def rows(scores: dict[str, dict[str, list[int]]], simulated=()) -> list[dict]:

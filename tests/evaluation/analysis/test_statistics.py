@@ -553,7 +553,7 @@ def test_statistics_screening_and_plots_never_import_django():
         "import sys; import evaluation.analysis.ratings, evaluation.analysis.conditions, "
         "evaluation.analysis.pairs, evaluation.analysis.condition_model, evaluation.analysis.clustered, "
         "evaluation.analysis.summary, evaluation.analysis.screening, evaluation.analysis.plots, "
-        "evaluation.analysis.report, evaluation.analysis.exports, evaluation.analysis.simulation; "
+        "evaluation.analysis.mushra_report, evaluation.analysis.exports, evaluation.analysis.simulation; "
         "sys.exit('django' in sys.modules)"
     )
     assert subprocess.run([sys.executable, "-c", code], cwd=ROOT).returncode == 0

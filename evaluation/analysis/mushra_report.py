@@ -1,4 +1,6 @@
-"""An experiment's results report: screening by its settings, statistics and plots, no Django.
+"""The MUSHRA report (and, over five categories, the ACR one: :mod:`.acr_report`): screening by
+the experiment's settings, statistics and plots, no Django; the parts every report shares are
+:mod:`.report_base`'s.
 
 The input is a list of rating rows, plain dicts as :meth:`evaluation.models.Experiment.rating_rows`
 reads them (one per rating: ``participant``, ``phrase``, ``condition``, ``role``, ``score``,
@@ -9,7 +11,6 @@ over the ratings kept. Every part says what it was computed over; with fewer tha
 participants the statistics are left out and :attr:`ResultsReport.notices` says what is missing.
 """
 
-import math
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
@@ -18,9 +19,18 @@ import numpy as np
 from evaluation.analysis import plots, screening
 from evaluation.analysis.population import Population
 from evaluation.analysis.ratings import Ratings, sample_caption
+from evaluation.analysis.report_base import (
+    MIN_PARTICIPANTS,
+    AttentionOutcome,
+    Figure,
+    attention_outcome,
+    data_note,
+    head_lines,
+    inline_svg,
+    json_ready,
+    simulated_notice,
+)
 from evaluation.analysis.summary import Report, report
-
-MIN_PARTICIPANTS = 2
 
 
 @dataclass(frozen=True)
@@ -70,45 +80,6 @@ def ratings_from_rows(rows: Sequence[Mapping], conditions: Sequence[Hashable] = 
     return Ratings.from_records(rows, roles=roles)
 
 
-@dataclass(frozen=True)
-class AttentionOutcome:
-    """Every participant's attention-check answers in words, and who failed."""
-
-    summary: dict[Hashable, str]  # participant -> "passed: answered 22, instructed 20; ..."
-    failures: list[screening.AttentionFailure]  # ``participant`` is the participant
-
-    @property
-    def failed(self) -> set[Hashable]:
-        return {failure.participant for failure in self.failures}
-
-
-def attention_outcome(answers: Sequence[Mapping], tolerance: float) -> AttentionOutcome:
-    """Judge ``answers`` (rows of ``participant``, ``position``, ``instructed``, ``score``, as
-    :meth:`evaluation.models.Experiment.attention_rows` reads them) with
-    :func:`evaluation.analysis.screening.attention_failures`: one answer more than ``tolerance`` off
-    fails its participant; exactly ``tolerance`` off passes."""
-    by_key = {(row["participant"], row["position"]): row for row in answers}
-    failures = screening.attention_failures(
-        {key: row["score"] for key, row in by_key.items()},
-        {key: row["instructed"] for key, row in by_key.items()},
-        tolerance,
-    )
-    failed_keys = {failure.participant: failure for failure in failures}
-    summary: dict[Hashable, list[str]] = {}
-    for key, row in by_key.items():
-        verdict = "failed" if key in failed_keys else "passed"
-        summary.setdefault(key[0], []).append(
-            f"{verdict}: answered {row['score']:g}, instructed {row['instructed']:g}"
-        )
-    return AttentionOutcome(
-        summary={participant: "; ".join(parts) for participant, parts in summary.items()},
-        failures=[
-            screening.AttentionFailure(key[0], f.instructed, f.answer, f.reason)
-            for key, f in failed_keys.items()
-        ],
-    )
-
-
 def exclusions(
     ratings: Ratings, settings: ScreeningSettings, attention: AttentionOutcome | None = None
 ) -> tuple[list[screening.Exclusion], list[str]]:
@@ -152,15 +123,6 @@ def excluded_by(found: Iterable[screening.Exclusion]) -> dict[Hashable, list[dic
 
 
 @dataclass(frozen=True)
-class Figure:
-    """One SVG figure and what it was computed over."""
-
-    title: str
-    caption: str
-    svg: str
-
-
-@dataclass(frozen=True)
 class ResultsReport:
     """What the report page, its download and ``manage.py report`` show."""
 
@@ -180,9 +142,9 @@ class ResultsReport:
     attention: dict[Hashable, str] = field(default_factory=dict)  # participant -> answers
     population: str = ""  # who the report covers, in words (Population.describe)
     left_out: str = ""  # who rated but is outside the population, in words ("" for no one)
-    design: str = "mushra"  # "acr": the same statistics over five categories (opinion_report)
+    design: str = "mushra"  # "acr": the same statistics over five categories (acr_report)
     # What the design is, in a line of the text report ("" for none): the single-stimulus one's
-    # scale (opinion_report), whose statistics are these over five categories.
+    # scale (acr_report), whose statistics are these over five categories.
     design_note: str = ""
 
     @property
@@ -277,35 +239,12 @@ def build_report(
     )
 
 
-def data_note(n_simulated: int, n_participants: int) -> str:
-    """What a caption says of simulated participants ("" when there are none)."""
-    if not n_simulated:
-        return ""
-    if n_simulated == n_participants:
-        return "SIMULATED participants"
-    return f"{n_simulated} of {n_participants} participants SIMULATED"
-
-
-def simulated_notice(n_simulated: int, n_participants: int) -> str:
-    """The report's notice when simulated participants are among those it covers."""
-    return (
-        f"{n_simulated} of {n_participants} participants are SIMULATED "
-        "(manage.py simulate_participants), not people: these figures show the method, "
-        "not a result."
-    )
-
-
 def _report(ratings: Ratings) -> tuple[Report, str]:
     """The statistics' report; when the condition model cannot be fitted, without it and why."""
     try:
         return report(ratings), ""
     except (ValueError, np.linalg.LinAlgError) as error:
         return report(ratings, model=False), f"the condition model could not be fitted: {error}"
-
-
-def inline_svg(svg: str) -> str:
-    """The SVG element alone (no XML declaration or doctype), to sit inside an HTML page."""
-    return svg[svg.index("<svg") :]
 
 
 def _figures(rows, kept: Ratings, excluded, caption: str) -> list[Figure]:
@@ -337,30 +276,6 @@ def to_dict(results: ResultsReport) -> dict:
     data["attention"] = {str(p): text for p, text in results.attention.items()}
     data["n_kept"] = results.n_kept
     return json_ready(data)
-
-
-def json_ready(value):
-    """``value`` (dicts, lists, numbers) as JSON can hold it: keys as text, NaN and infinity as
-    None, NumPy scalars as Python numbers."""
-    if isinstance(value, dict):
-        return {str(k): json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_ready(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, np.generic):
-        return json_ready(value.item())
-    return value
-
-
-def head_lines(results) -> list[str]:
-    """The first lines of any design's text report: its notices, and whom it covers."""
-    lines = [f"NOTICE: {notice}" for notice in results.notices]
-    if results.population:
-        lines.append(f"Participants: {results.population}")
-    if results.left_out:
-        lines.append(f"  left out: {results.left_out}")
-    return lines
 
 
 def format_text(results: ResultsReport) -> str:

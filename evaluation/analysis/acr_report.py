@@ -3,7 +3,7 @@
 A page shows one clip and asks for one of five categories, stored as a score: 5 Excellent,
 4 Good, 3 Fair, 2 Poor, 1 Bad (:data:`CATEGORIES`). The ratings form the same long table as
 MUSHRA's (:meth:`evaluation.models.Experiment.rating_rows`), so the report is
-:func:`evaluation.analysis.report.build_report`'s statistics over the categories read as numbers:
+:func:`evaluation.analysis.mushra_report.build_report`'s statistics over the categories read as numbers:
 per condition the mean opinion score (MOS: the mean of its ratings) and the mean of the
 participants' own means with its t-based 95 % interval, every pair of conditions by paired
 tests over those means with Holm's correction, and the condition model. The conditions come in
@@ -20,14 +20,9 @@ from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import replace
 
 from evaluation.analysis import plots
+from evaluation.analysis.mushra_report import ResultsReport, ScreeningSettings, build_report
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
-    Figure,
-    ResultsReport,
-    ScreeningSettings,
-    build_report,
-    inline_svg,
-)
+from evaluation.analysis.report_base import Figure, inline_svg
 
 CATEGORIES = {5: "Excellent", 4: "Good", 3: "Fair", 2: "Poor", 1: "Bad"}
 SCALE = "single stimulus, five categories: 5 Excellent, 4 Good, 3 Fair, 2 Poor, 1 Bad"
@@ -39,7 +34,7 @@ SCREENING_NOTE = (
 )
 
 
-def build_opinion_report(
+def build_acr_report(
     rows: Sequence[Mapping],
     conditions: Sequence[Hashable],
     figures: bool = True,
@@ -48,7 +43,7 @@ def build_opinion_report(
 ) -> ResultsReport:
     """The report over the rating rows of a single-stimulus experiment (scores 1..5), its
     ``conditions`` (names) in the experiment's order; ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`."""
+    :func:`evaluation.analysis.mushra_report.build_report`."""
     results = build_report(
         rows,
         ScreeningSettings(),

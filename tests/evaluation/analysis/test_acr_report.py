@@ -1,12 +1,12 @@
-"""evaluation.analysis.opinion_report: a single-stimulus (ACR / MOS) report, its figures
+"""evaluation.analysis.acr_report: a single-stimulus (ACR / MOS) report, its figures
 recomputed with NumPy, SciPy and the formulas; no screening; no database. SIMULATED ratings."""
 
 import numpy as np
 import pytest
 from scipy import stats
 
-from evaluation.analysis import opinion_report
-from evaluation.analysis.report import format_text, to_dict
+from evaluation.analysis import acr_report
+from evaluation.analysis.mushra_report import format_text, to_dict
 from tests.evaluation.analysis.formulas import holm
 
 CONDITIONS = ["ground_truth", "rnn", "random_rnn", "encoder_decoder"]
@@ -36,7 +36,7 @@ def rows():
 
 @pytest.fixture(scope="module")
 def results(rows):
-    return opinion_report.build_opinion_report(rows, CONDITIONS)
+    return acr_report.build_acr_report(rows, CONDITIONS)
 
 
 def participant_means(rows, condition):
@@ -74,7 +74,7 @@ def test_pairs_are_paired_t_tests_over_participant_means_with_holm(rows, results
 
 def test_no_screening_rule_applies_and_the_report_says_so(results):
     assert results.design == "acr" and results.rules == [] and results.excluded == {}
-    assert results.screening_notes == [opinion_report.SCREENING_NOTE]
+    assert results.screening_notes == [acr_report.SCREENING_NOTE]
     assert results.after is not None and results.n_kept == 6
     text = format_text(results)
     assert "Design: single stimulus, five categories: 5 Excellent" in text
