@@ -11,6 +11,7 @@ ratings: say so in the caption when that applies.
 
 import io
 import re
+import textwrap
 from collections.abc import Sequence
 
 import matplotlib
@@ -21,6 +22,8 @@ from matplotlib.figure import Figure
 from evaluation.analysis.ratings import Ratings, mean_ci, participant_means
 
 SVG_STYLE = {"svg.fonttype": "none", "svg.hashsalt": "evaluation.analysis.plots"}
+# The share of the figure's width a line of a title or caption may take (the rest: a margin).
+TEXT_ROOM = 0.96
 MEAN_MARKER = {"marker": "s", "markerfacecolor": "tab:red", "markeredgecolor": "tab:red"}
 
 
@@ -31,14 +34,46 @@ def _figure(width_in: float = 7.0, height_in: float = 4.5) -> Figure:
 
 
 def _svg(figure: Figure, caption: str) -> str:
-    figure.text(
-        0.5, 0.01, caption, ha="center", va="bottom", fontsize=8, wrap=True, parse_math=False
-    )
+    words = figure.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=8, parse_math=False)
+    _wrap(words, figure.bbox.width * TEXT_ROOM, figure.canvas.get_renderer())
     figure.tight_layout(rect=(0, 0.07, 1, 1))
+    if _fit_titles(figure):
+        figure.tight_layout(rect=(0, 0.07, 1, 1))  # room for the titles' extra lines
     buffer = io.StringIO()
     with matplotlib.rc_context(SVG_STYLE):
         figure.savefig(buffer, format="svg", metadata={"Date": None})
     return buffer.getvalue()
+
+
+def _fit_titles(figure: Figure) -> bool:
+    """Wrap each axes' title onto as many lines as it needs to lie inside the figure: a title is
+    centred over its axes, which the layout moves off the figure's middle (the y label's side),
+    so it may reach as far as the nearer edge on either side, less a margin. Returns whether any
+    title was wrapped (a long one was cut at the figure's edges and ran over the axes' tick
+    labels: issue 30)."""
+    renderer = figure.canvas.get_renderer()
+    wrapped = False
+    for axes in figure.axes:
+        box = axes.get_position()
+        centre = box.x0 + box.width / 2  # a fraction of the figure's width
+        room = 2 * min(centre, 1 - centre) * figure.bbox.width * TEXT_ROOM
+        wrapped |= _wrap(axes.title, room, renderer)
+    return wrapped
+
+
+def _wrap(text, room_px: float, renderer) -> bool:
+    """Wrap ``text`` (a Matplotlib Text) at word boundaries so that no line is wider than
+    ``room_px``; returns whether it was wrapped."""
+    words = text.get_text()
+    if not words or text.get_window_extent(renderer).width <= room_px:
+        return False
+    chars = max(12, len(words))
+    while chars > 12:
+        text.set_text("\n".join(textwrap.wrap(words, chars)))
+        if text.get_window_extent(renderer).width <= room_px:
+            break
+        chars -= max(1, chars // 20)
+    return True
 
 
 def condition_box_plot(ratings: Ratings, caption: str, over: str = "ratings") -> str:
