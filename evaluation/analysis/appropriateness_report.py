@@ -22,7 +22,7 @@ screening rule applies to this design.
 """
 
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from evaluation.analysis import appropriateness, plots
 from evaluation.analysis.pairwise_report import pair_report_head
@@ -31,7 +31,7 @@ from evaluation.analysis.report_base import (
     Figure,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
 )
 
 
@@ -100,9 +100,7 @@ def _figures(rows, per_condition, caption: str) -> list[Figure]:
 
 def to_dict(results: AppropriatenessReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
-    return json_ready(data)
+    return report_dict(results)
 
 
 def format_text(results: AppropriatenessReport) -> str:

@@ -12,7 +12,7 @@ participants the statistics are left out and :attr:`ResultsReport.notices` says 
 """
 
 from collections.abc import Hashable, Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from evaluation.analysis.report_base import (
     data_note,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
     simulated_notice,
 )
 from evaluation.analysis.summary import Report, report
@@ -270,12 +270,11 @@ def _figures(rows, kept: Ratings, excluded, caption: str) -> list[Figure]:
 
 def to_dict(results: ResultsReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
+    data = report_dict(results)
     data["excluded"] = {str(p): rules for p, rules in results.excluded.items()}
     data["attention"] = {str(p): text for p, text in results.attention.items()}
     data["n_kept"] = results.n_kept
-    return json_ready(data)
+    return data
 
 
 def format_text(results: ResultsReport) -> str:

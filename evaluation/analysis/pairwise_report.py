@@ -21,7 +21,7 @@ and :attr:`PairwiseReport.notices` says what is missing. No screening rule appli
 
 import math
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from evaluation.analysis import pairwise, plots
 from evaluation.analysis.population import Population
@@ -31,7 +31,7 @@ from evaluation.analysis.report_base import (
     data_note,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
     simulated_notice,
 )
 
@@ -230,9 +230,7 @@ def _figures(rows, conditions, share, counts, strengths, intervals, caption) -> 
 
 def to_dict(results: PairwiseReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
-    return json_ready(data)
+    return report_dict(results)
 
 
 def format_text(results: PairwiseReport) -> str:

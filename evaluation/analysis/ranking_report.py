@@ -23,7 +23,7 @@ what is missing. No screening rule applies to this design.
 
 import math
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from evaluation.analysis import plots, ranking
 from evaluation.analysis.pairwise import Interval, NoFit
@@ -34,7 +34,7 @@ from evaluation.analysis.report_base import (
     Figure,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
     simulated_notice,
 )
 
@@ -204,9 +204,7 @@ def _figures(rows, per_condition, strengths, intervals, caption) -> list[Figure]
 
 def to_dict(results: RankingReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
-    return json_ready(data)
+    return report_dict(results)
 
 
 def format_text(results: RankingReport) -> str:

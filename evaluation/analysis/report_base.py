@@ -2,13 +2,13 @@
 :mod:`.pairwise_report`, :mod:`.appropriateness_report`, :mod:`.acr_report`,
 :mod:`.ranking_report`): the fewest participants a report computes over, a figure with what it
 was computed over, the notices and caption notes about SIMULATED participants, the attention
-checks' outcome, the head lines of the text report, and the JSON-ready conversion of ``to_dict``.
-No Django.
+checks' outcome, the head lines of the text report, and ``to_dict``'s JSON-ready data
+(:func:`report_dict`). No Django.
 """
 
 import math
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -86,6 +86,14 @@ def simulated_notice(n_simulated: int, n_participants: int) -> str:
         "(manage.py simulate_participants), not people: these figures show the method, "
         "not a result."
     )
+
+
+def report_dict(results) -> dict:
+    """A report dataclass as JSON-ready data (:func:`json_ready`), its figures left out: every
+    design's ``to_dict``, which adds what its own report derives."""
+    data = asdict(results)
+    data.pop("figures")
+    return json_ready(data)
 
 
 def json_ready(value):
