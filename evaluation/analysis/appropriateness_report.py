@@ -22,16 +22,16 @@ screening rule applies to this design.
 """
 
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from evaluation.analysis import appropriateness, plots
 from evaluation.analysis.pairwise_report import pair_report_head
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
+from evaluation.analysis.report_base import (
     Figure,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
 )
 
 
@@ -62,7 +62,7 @@ def build_appropriateness_report(
 ) -> AppropriatenessReport:
     """The report over ``rows`` (see the module docstring) for the matched ``conditions``
     (names, in the experiment's order); ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`."""
+    :func:`evaluation.analysis.mushra_report.build_report`."""
     conditions = list(conditions)
     base, notices, enough = pair_report_head(rows, conditions, population, left_out)
     caption = base["caption"]
@@ -100,9 +100,7 @@ def _figures(rows, per_condition, caption: str) -> list[Figure]:
 
 def to_dict(results: AppropriatenessReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
-    return json_ready(data)
+    return report_dict(results)
 
 
 def format_text(results: AppropriatenessReport) -> str:

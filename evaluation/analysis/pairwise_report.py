@@ -21,17 +21,17 @@ and :attr:`PairwiseReport.notices` says what is missing. No screening rule appli
 
 import math
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from evaluation.analysis import pairwise, plots
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
+from evaluation.analysis.report_base import (
     MIN_PARTICIPANTS,
     Figure,
     data_note,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
     simulated_notice,
 )
 
@@ -142,7 +142,7 @@ def build_pairwise_report(
 ) -> PairwiseReport:
     """The report over ``rows`` (see the module docstring) for ``conditions`` (names, in the
     experiment's order); ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`."""
+    :func:`evaluation.analysis.mushra_report.build_report`."""
     conditions = list(conditions)
     base, notices, enough = pair_report_head(rows, conditions, population, left_out)
     caption = base["caption"]
@@ -230,9 +230,7 @@ def _figures(rows, conditions, share, counts, strengths, intervals, caption) -> 
 
 def to_dict(results: PairwiseReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
-    return json_ready(data)
+    return report_dict(results)
 
 
 def format_text(results: PairwiseReport) -> str:

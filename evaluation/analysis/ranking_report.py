@@ -23,18 +23,18 @@ what is missing. No screening rule applies to this design.
 
 import math
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from evaluation.analysis import plots, ranking
 from evaluation.analysis.pairwise import Interval, NoFit
 from evaluation.analysis.pairwise_report import report_note
 from evaluation.analysis.population import Population
-from evaluation.analysis.report import (
+from evaluation.analysis.report_base import (
     MIN_PARTICIPANTS,
     Figure,
     head_lines,
     inline_svg,
-    json_ready,
+    report_dict,
     simulated_notice,
 )
 
@@ -106,7 +106,7 @@ def build_ranking_report(
 ) -> RankingReport:
     """The report over ``rows`` (see the module docstring) for ``conditions`` (names, in the
     experiment's order); ``population`` and ``left_out`` as for
-    :func:`evaluation.analysis.report.build_report`. Raises ValueError for rows that are not
+    :func:`evaluation.analysis.mushra_report.build_report`. Raises ValueError for rows that are not
     rankings (:func:`evaluation.analysis.ranking.pages_from_rows`)."""
     conditions = list(conditions)
     pages = ranking.pages_from_rows(rows, conditions)
@@ -204,9 +204,7 @@ def _figures(rows, per_condition, strengths, intervals, caption) -> list[Figure]
 
 def to_dict(results: RankingReport) -> dict:
     """The report as JSON-ready data (NaN as None, figures left out)."""
-    data = asdict(results)
-    data.pop("figures")
-    return json_ready(data)
+    return report_dict(results)
 
 
 def format_text(results: RankingReport) -> str:
