@@ -50,8 +50,9 @@ def pytest_addoption(parser):
     parser.addoption(
         "--database-only",
         action="store_true",
-        help="run only the tests that touch the database (make test's second pass, on "
-        "DATABASE_URL: the synthesis, renderer and pure-logic tests already ran on the first)",
+        help="run only the tests that touch the database and are not marked engine_independent "
+        "(make test's second pass, on DATABASE_URL: the synthesis, renderer, pure-logic and "
+        "engine-independent tests already ran on the first)",
     )
 
 
@@ -60,10 +61,18 @@ def touches_database(item) -> bool:
     return bool(names & DATABASE_FIXTURES) or item.get_closest_marker("django_db") is not None
 
 
+def runs_on_each_database(item) -> bool:
+    """The rule of make test's second pass (docs/development.md, "On both databases"): a test
+    runs again on PostgreSQL when it touches the database and is not marked
+    ``engine_independent``, the mark of a test whose subject no database engine can change (a
+    page's script, a rendering, a statistic) and that uses the database only to set its scene."""
+    return touches_database(item) and item.get_closest_marker("engine_independent") is None
+
+
 def pytest_collection_modifyitems(config, items):
     if not config.getoption("--database-only"):
         return
-    others = [item for item in items if not touches_database(item)]
+    others = [item for item in items if not runs_on_each_database(item)]
     if others:
         config.hook.pytest_deselected(items=others)
-        items[:] = [item for item in items if touches_database(item)]
+        items[:] = [item for item in items if runs_on_each_database(item)]

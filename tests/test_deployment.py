@@ -63,6 +63,7 @@ def test_production_refuses_to_start_half_configured(env, named):
     assert named in result.stderr and "ImproperlyConfigured" in result.stderr
 
 
+@pytest.mark.engine_independent  # a response header
 def test_every_page_carries_the_content_security_policy(client, db):
     policy = client.get("/")["Content-Security-Policy"]
     assert "script-src 'self'" in policy and "frame-ancestors 'none'" in policy

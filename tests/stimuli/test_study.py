@@ -122,6 +122,7 @@ def test_the_command_makes_each_motion_as_the_apps_clip_jobs_do(tiny_corpus, tin
 
 @pytest.mark.slow
 @pytest.mark.django_db
+@pytest.mark.engine_independent  # the build; its import is tested on both databases
 def test_the_built_stimuli_import_as_the_studys_experiment(
     tiny_corpus, tiny_models, tmp_path, settings
 ):

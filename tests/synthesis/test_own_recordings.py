@@ -36,6 +36,7 @@ def recordings(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.django_db
+@pytest.mark.engine_independent  # the pipeline; its import is tested on both databases
 def test_a_folder_of_recordings_becomes_a_survey_that_serves_their_clips(
     recordings, tmp_path, settings, capsys, client
 ):

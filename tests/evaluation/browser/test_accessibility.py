@@ -15,7 +15,7 @@ from tests.evaluation.browser.survey_steps import (
 )
 from tests.evaluation.factories import build_experiment
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 AXE = Path(__file__).resolve().parents[3] / "node_modules" / "axe-core" / "axe.min.js"
 # Each violation as "rule (impact): the elements it found", so a failure says what to fix.

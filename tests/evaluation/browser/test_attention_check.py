@@ -14,7 +14,7 @@ from tests.evaluation.browser.survey_steps import (
 )
 from tests.evaluation.factories import build_experiment
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 @pytest.fixture

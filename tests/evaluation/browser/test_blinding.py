@@ -13,7 +13,7 @@ from tests.evaluation.browser.survey_steps import (
     watch_every_clip_with_mouse,
 )
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 TEXT_TYPES = ("text/html", "text/css", "javascript", "json", "text/plain")
 # Byte counts are numbers that may equal an id by chance; they name nothing.

@@ -10,7 +10,7 @@ from evaluation.models import ConditionMotion, Stimulus
 from tests.evaluation.browser.survey_steps import wait_for_end
 from tests.evaluation.clips.tasks.helpers import experiment_with_models, start_worker, stop
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 @pytest.fixture

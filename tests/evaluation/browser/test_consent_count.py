@@ -12,7 +12,7 @@ from tests.evaluation.browser.survey_steps import open_survey
 from tests.evaluation.browser.test_designs_survey import consent_and_start, watch
 from tests.evaluation.factories import add_attention_check, build_experiment
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 @pytest.fixture(params=["pairwise", "acr"])

@@ -18,7 +18,7 @@ from tests.evaluation.browser.survey_steps import clip_state, open_survey, wait_
 from tests.evaluation.browser.test_accessibility import AXE, violations
 from tests.evaluation.factories import add_mismatched_twins, build_experiment
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 @pytest.fixture(params=["pairwise", "appropriateness", "acr"])

@@ -19,7 +19,7 @@ from tests.evaluation.browser.survey_steps import (
 )
 from tests.evaluation.live_study import new_phrase, render_jobs
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 class Person:

@@ -10,7 +10,7 @@ from django.urls import reverse
 from evaluation.models import Experiment, Stimulus
 from tests.evaluation.factories import uneven_manifest_data, write_manifest
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 # Plays the clip at ``url`` muted in a fresh <video>; resolves once it has ended.
 PLAY = """async url => {

@@ -12,7 +12,7 @@ from django.core.management import call_command
 
 from tests.evaluation.browser.test_accessibility import violations
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 def test_an_admin_reads_the_report_changes_the_screening_and_downloads_the_csv(

@@ -17,7 +17,7 @@ from tests.evaluation.browser.survey_steps import (
     watch_every_clip_with_mouse,
 )
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 def stored_scores(participant) -> dict[tuple[int, str], int]:

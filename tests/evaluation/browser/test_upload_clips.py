@@ -12,7 +12,7 @@ from tests.evaluation.clips.test_uploads import csv_zip, good_rows, stored_files
 from tests.evaluation.factories import CONDITIONS
 from tests.evaluation.upload_media import upload_set
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 # As test_accessibility's, without axe's preloading of the admin's style sheets, which applies
 # inline styles that the content-security policy (rightly) refuses.

@@ -13,7 +13,7 @@ from django.core.management import CommandError, call_command
 from evaluation.models import Stimulus
 from tests.evaluation.factories import uneven_manifest_data, write_manifest
 
-pytestmark = pytest.mark.django_db
+pytestmark = [pytest.mark.django_db, pytest.mark.engine_independent]  # file padding
 
 
 def run_import(path):

@@ -21,6 +21,8 @@ from evaluation.models import Experiment, Stimulus
 from tests.evaluation.factories import uneven_manifest_data, write_manifest
 from tests.evaluation.survey.test_stimulus_media import NEUTRAL_HEADERS, body
 
+pytestmark = pytest.mark.engine_independent  # the object storage; the database sets the scene
+
 CREDENTIALS = {"aws_access_key_id": "test", "aws_secret_access_key": "test"}
 REGION = "us-east-1"
 

@@ -4,6 +4,8 @@ import pytest
 
 from tests.evaluation.factories import finish_participants
 
+pytestmark = pytest.mark.engine_independent  # a rendering; the database sets the scene
+
 
 def url(experiment):
     return f"/staff/experiments/{experiment.slug}/report.html"

@@ -13,7 +13,9 @@ from evaluation.results import downloads
 from tests.evaluation.analysis.test_reports_recomputed import check_rating_report
 from tests.evaluation.results.design_answers import answer, design_experiment
 
-pytestmark = pytest.mark.django_db
+# The statistics are its subject; the export's queries are tested on both databases in
+# test_export.py.
+pytestmark = [pytest.mark.django_db, pytest.mark.engine_independent]
 SIMULATED = Population(simulated=True)
 
 

@@ -6,6 +6,8 @@ from django.contrib.auth.models import User
 
 from evaluation.models import Experiment, Stimulus
 
+pytestmark = pytest.mark.engine_independent  # bytes and headers; the database sets the scene
+
 NEUTRAL_HEADERS = {
     "content-type", "content-length", "accept-ranges", "cache-control", "content-range",
     "x-content-type-options", "referrer-policy", "cross-origin-opener-policy", "x-frame-options",
