@@ -28,10 +28,14 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independ
 REPORTS = "**/clips/*/"
 
 
+# The lossy network's study: PEOPLE participants side by side, PAGES pages each.
+PEOPLE, PAGES = 4, 3
+
+
 @pytest.fixture
-def long_survey(transactional_db, clips, live_server):
-    """An open 5-phrase experiment."""
-    return build_experiment(clips, phrase_count=5, slug="lossy")
+def lossy_survey(transactional_db, clips, live_server):
+    """An open experiment of ``PAGES`` phrases."""
+    return build_experiment(clips, phrase_count=PAGES, slug="lossy")
 
 
 class LossyNetwork:
@@ -82,27 +86,30 @@ def refusal_text(page) -> str:
     return alert.inner_text() if alert.count() else ""
 
 
-def test_twenty_pages_over_a_lossy_slow_network_are_all_taken_as_set(
-    browser, live_server, long_survey
-):
-    """Four participants, five pages each, side by side (their reports' delays overlap); every
-    page is submitted and stored with the values last set on screen, none refused."""
+def test_pages_over_a_lossy_slow_network_are_all_taken_as_set(browser, live_server, lossy_survey):
+    """Four participants, three pages each, side by side (their reports' delays overlap); every
+    page is submitted and stored with the values last set on screen, none refused.
+
+    Twelve pages take every path twenty did (until 2026-12-25 it was four participants of five
+    pages): a first page, a middle page, the last page whose Submit waits on the outbox, reports
+    aborted and retried, held and overtaken, across participants at once; the test asserts
+    that reports were both lost and delayed, so a seed that stopped losing any would fail."""
     rng = random.Random(20)
     people = []
-    for index in range(4):
+    for index in range(PEOPLE):
         context = browser.new_context(viewport={"width": 1280, "height": 900})
         context.set_default_timeout(30_000)
         page = context.new_page()
-        open_survey(page, live_server, long_survey)
+        open_survey(page, live_server, lossy_survey)
         consent_and_start_with_mouse(page)
         network = LossyNetwork(page, seed=index)
         page.route(REPORTS, network)
         person = Participant.objects.order_by("-pk").first()
         people.append((page, network, person, {}))
-    for position in range(1, 6):
+    for position in range(1, PAGES + 1):
         for page, _, person, expected in people:
             try:
-                expect(page.locator("#progress")).to_have_text(f"Phrase {position} / 5")
+                expect(page.locator("#progress")).to_have_text(f"Phrase {position} / {PAGES}")
             except AssertionError:  # the last page was refused: say why, with the server's record
                 raise AssertionError(
                     f"page {position - 1} refused: {refusal_text(page)!r}; recorded: "
