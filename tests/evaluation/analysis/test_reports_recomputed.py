@@ -8,12 +8,13 @@ Wilcoxon test runs on integer differences (score sums times a common denominator
 are the real ones; the simulated scores have many.
 """
 
+import functools
 import math
 from itertools import combinations
 
 import numpy as np
 import pytest
-from scipy import integrate, optimize, stats
+from scipy import integrate, optimize, special, stats
 from scipy.sparse.csgraph import connected_components
 from statsmodels.discrete.discrete_model import Logit
 
@@ -80,15 +81,27 @@ def rating_tables(rows):
     return own, people
 
 
+def chi2_density(v: float, df: int) -> float:
+    """The chi-squared density, written out (``stats.chi2.pdf`` is the same function, but its
+    per-call overhead made the integrations below most of this module's time)."""
+    if v <= 0:
+        return 0.0
+    k = df / 2
+    return math.exp((k - 1) * math.log(v) - v / 2 - k * math.log(2) - math.lgamma(k))
+
+
 def nct_cdf_by_integration(t: float, df: int, ncp: float) -> float:
     """P(T <= t) for T = (Z + ncp) / sqrt(V / df), V chi-squared with df: the normal cdf
     integrated over V's density (SciPy's nct answers NaN far in its tails)."""
     return integrate.quad(
-        lambda v: stats.norm.cdf(t * math.sqrt(v / df) - ncp) * stats.chi2.pdf(v, df),
+        lambda v: special.ndtr(t * math.sqrt(v / df) - ncp) * chi2_density(v, df),
         0, np.inf, limit=200, epsabs=1e-14, epsrel=1e-12,
     )[0]  # fmt: skip
 
 
+# Cached: a report's figures before and after screening are the same pairs when nobody is
+# excluded, and the same inputs give the same recomputation.
+@functools.cache
 def dz_interval(d_z: float, n: int) -> tuple[float, float]:
     """Steiger and Fouladi's interval: the ncp at which P(T <= t) is 0.975 and 0.025, over
     sqrt(n)."""
@@ -113,11 +126,12 @@ def power_by_integration(d_z: float, n: int, alpha: float) -> float:
 
     def tails(v):
         scale = c * math.sqrt(v / df)
-        return (stats.norm.sf(scale - ncp) + stats.norm.cdf(-scale - ncp)) * stats.chi2.pdf(v, df)
+        return (special.ndtr(ncp - scale) + special.ndtr(-scale - ncp)) * chi2_density(v, df)
 
     return integrate.quad(tails, 0, np.inf, limit=200)[0]
 
 
+@functools.cache
 def follow_up(d_z: float, pairs: int) -> int | None:
     """The smallest n >= 2 with 80 % power at 0.05 / pairs (None for no effect)."""
     if not math.isfinite(d_z) or d_z == 0:
