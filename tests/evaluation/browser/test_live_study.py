@@ -1,8 +1,9 @@
 """A phrase added to an open MUSHRA study that participants have answered, while others are
-part-way (docs/running-a-study.md, "Changing a live study"): participants in Chromium, the
-phrase added as the clip tasks add one (its row first, its clips rendered, then published by
-``publish_phrase``). Nobody meets a server error; those enrolled before finish the pages they
-were drawn; those who enrol after the phrase's clips are published get it."""
+part-way (docs/running-a-study.md, "Changing a live study"): the phrase added as the clip tasks
+add one (its row first, its clips rendered, then published by ``publish_phrase``); the one who
+had answered took the survey through its submit view, the others take it in Chromium. Nobody
+meets a server error; those enrolled before finish the pages they were drawn; those who enrol
+after the phrase's clips are published get it."""
 
 import pytest
 from playwright.sync_api import expect
@@ -17,6 +18,7 @@ from tests.evaluation.browser.survey_steps import (
     tokens_on_page,
     watch_every_clip_with_mouse,
 )
+from tests.evaluation.factories import finish_participants
 from tests.evaluation.live_study import new_phrase, render_jobs
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
@@ -48,17 +50,17 @@ class Person:
 
 
 def test_a_phrase_added_to_an_answered_study_reaches_only_who_enrols_after_it(
-    browser, live_server, survey, clips, transactional_db
+    browser, live_server, survey, clips, transactional_db, client
 ):
+    """The participant who answered before the change does so through the survey's submit view
+    without a browser (finish_participants): their part is the answers already stored; the three
+    who meet the change take their pages in Chromium."""
     survey.phrases_per_participant = 9  # everyone gets every phrase ready when they enrol
     survey.save()
+    (first,) = finish_participants(client, survey, 1)
+    assert first.is_complete and first.page_count == 3
     people = []
     try:
-        first = Person(browser, live_server, survey, "first")
-        people.append(first)
-        for position in (1, 2, 3):
-            first.take_page(position, 3)
-        expect(first.tab.locator("#completion-code")).to_be_visible()
         midway = Person(browser, live_server, survey, "midway")
         people.append(midway)
         midway.take_page(1, 3)
@@ -93,6 +95,8 @@ def test_a_phrase_added_to_an_answered_study_reaches_only_who_enrols_after_it(
             assert person.participant.is_complete
             assert person.server_errors() == []
         assert phrase.pk not in during.participant.phrase_order
+        first.refresh_from_db()
+        assert first.is_complete and phrase.pk not in first.phrase_order
         assert phrase.pk in after.participant.phrase_order
     finally:
         for person in people:
