@@ -27,7 +27,7 @@ from evaluation.analysis import (
 )
 from tests.evaluation.analysis.formulas import clustered_share, holm, sign_test_p
 
-pytestmark = pytest.mark.slow  # about a minute: integrations, 200 bootstrap fits
+pytestmark = pytest.mark.slow  # about 30 s on a loaded machine: integrations, 200 bootstrap fits
 N_PARTICIPANTS = 30
 TOL = 1e-9
 CONDITIONS = ["ground_truth", "rnn", "random_rnn", "encoder_decoder"]
