@@ -21,6 +21,7 @@ def finished(client, experiment):
 
 
 @pytest.mark.slow  # over 1.5 s: not in make test-quick
+@pytest.mark.engine_independent  # the report's tables and model; its rows' query is test_exports.py's
 def test_it_shows_the_tables_the_model_and_the_figures(client, staff, finished):
     client.force_login(staff)
     response = client.get(url(finished))
@@ -127,6 +128,7 @@ def test_a_bad_slug_gets_404(client, staff):
 
 
 @pytest.mark.slow  # over 1.5 s: not in make test-quick
+@pytest.mark.engine_independent  # the report's tables and model; its rows' query is test_exports.py's
 def test_an_incomplete_design_gets_the_mixed_model_and_says_why(client, staff, experiment):
     experiment.phrases_per_participant = 2  # each participant sees 2 of the 3 phrases
     experiment.save()
