@@ -22,7 +22,7 @@ from tests.evaluation.browser.survey_steps import (
 from tests.evaluation.browser.test_accessibility import AXE, violations
 from tests.evaluation.factories import build_experiment
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.engine_independent]
 
 
 @pytest.fixture
