@@ -43,7 +43,7 @@ def answer(experiment, n: int, seed: int = 0, simulated: bool = False, pages=Non
         person = actions.enrol(
             experiment, ids, "pytest", seed=int(rng.integers(2**62)), simulated=simulated
         )
-        for position in range(1, len(person.page_clips[:pages]) + 1):
+        for position in range(1, person.page_count + 1)[:pages]:
             clips = person.clips_at(position)
             page = _played_once(clips, seconds_shown=float(rng.uniform(5, 20)))
             if experiment.design_kind.sides:
