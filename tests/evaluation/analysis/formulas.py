@@ -2,7 +2,6 @@
 under test (which calls statsmodels for them)."""
 
 
-
 def holm(pvalues: list[float]) -> list[float]:
     order = sorted(range(len(pvalues)), key=lambda i: pvalues[i])
     adjusted, running = [0.0] * len(pvalues), 0.0
